@@ -1,0 +1,308 @@
+r"""The bundling model as a py-pde PDE: N filaments, each a pair of scalar fields.
+
+For filament :math:`i` with in-plane position :math:`\mathbf{r}_i(s, t)` (units of
+:math:`h_0`, arclength :math:`s \in [0, 1]`, time in units of :math:`T_b`), the paper's
+Eq. ``Multi_general`` in the form of Eq. ``finalEq_components`` reads
+
+.. math::
+    \partial_t \mathbf{r}_i + \partial_s^4 \mathbf{r}_i = \sum_{j \ne i} \left[
+        \frac{\mathrm{Bu}_j}{d_{ij}^2}\, \mathbf{e}_z \times (\mathbf{r}_i - \mathbf{r}_j)
+        - \frac{\ln(\epsilon_h d_{ij})}{\ln \epsilon_a}\, \partial_s^4 \mathbf{r}_j
+        + k\,\frac{q V(d_{ij})}{d_{ij}^2} (\mathbf{r}_i - \mathbf{r}_j) \right],
+
+with :math:`d_{ij} = |\mathbf{r}_i - \mathbf{r}_j|`, clamped at :math:`s = 0`
+(:math:`\mathbf{r} = \mathbf{r}_0`, :math:`\partial_s \mathbf{r} = 0` in the plane) and
+free at :math:`s = 1` (:math:`\partial_s^2 \mathbf{r} = \partial_s^3 \mathbf{r} = 0`).
+The state is a :class:`~pde.fields.FieldCollection` of :class:`~pde.fields.ScalarField`
+on ``CartesianGrid([[0, 1]], n)`` with labels ``x1, y1, x2, y2, ...``.
+
+.. autosummary::
+   :nosignatures:
+
+   BundlingPDE
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Callable
+
+import numba as nb
+import numpy as np
+from pde import CartesianGrid, FieldCollection, PDEBase, ScalarField
+from scipy import sparse
+
+from . import interactions as ia
+from .operators import clamped_free_operators
+from .scene import Scene
+
+
+def straight_state(scene: Scene, grid: CartesianGrid | int) -> FieldCollection:
+    r"""The straight start :math:`\mathbf{r}(s, 0) = \mathbf{r}_0` of every filament.
+
+    Args:
+        scene (:class:`~bundling_pde.scene.Scene`): the scene
+        grid (:class:`~pde.grids.CartesianGrid` or int): the grid, or its number of
+            points on [0, 1]
+    """
+    grid = make_grid(grid)
+    fields = [
+        ScalarField(grid, scene.bases[k, c], label=f"{'xy'[c]}{k + 1}")
+        for k in range(scene.num_filaments)
+        for c in range(2)
+    ]
+    return FieldCollection(fields)
+
+
+def make_grid(grid: CartesianGrid | int) -> CartesianGrid:
+    """The 1D arclength grid ``CartesianGrid([[0, 1]], n)`` (or check a given one)."""
+    if isinstance(grid, CartesianGrid):
+        if grid.dim != 1 or not np.allclose(grid.axes_bounds[0], (0, 1)):
+            raise ValueError("the grid must be CartesianGrid([[0, 1]], n)")
+        clamped_free_operators(grid.shape[0])  # validates n
+        return grid
+    clamped_free_operators(grid)  # validates the number of points
+    return CartesianGrid([[0.0, 1.0]], int(grid))
+
+
+class BundlingPDE(PDEBase):
+    r"""N hydrodynamically coupled filaments, clamped and rotated at s = 0.
+
+    Only the terms the scene switches on are evaluated: without repulsion or bending
+    coupling those loops are skipped, in the numpy and the compiled path alike.
+
+    Args:
+        scene (:class:`~bundling_pde.scene.Scene`): filaments and parameters
+    """
+
+    explicit_time_dependence = False
+
+    def __init__(self, scene: Scene):
+        super().__init__()
+        if not isinstance(scene, Scene):
+            raise TypeError("scene must be a bundling_pde.Scene")
+        self.scene = scene
+        rep = scene.repulsion
+        self._rep_q = rep.q if rep is not None else 4.0
+        self._rep_amp = (
+            ia.repulsion_amplitude(scene.eps_a, scene.eps_h, rep.q, rep.strength)
+            if scene.repulsion_active
+            else 0.0
+        )
+        self._pairs = [
+            (a, b)
+            for a in range(scene.num_filaments)
+            for b in range(a + 1, scene.num_filaments)
+        ]
+
+    # -- state -----------------------------------------------------------------------
+    def get_initial_state(self, grid: CartesianGrid | int) -> FieldCollection:
+        """The straight start on `grid` (a grid or its number of points)."""
+        return straight_state(self.scene, grid)
+
+    def filament_positions(self, state: FieldCollection) -> np.ndarray:
+        """Positions of all filaments as an array of shape (N, 2, n)."""
+        return np.asarray(state.data).reshape(self.scene.num_filaments, 2, -1)
+
+    def _check_state(self, state: FieldCollection) -> int:
+        expected = 2 * self.scene.num_filaments
+        if not isinstance(state, FieldCollection) or len(state) != expected:
+            raise ValueError(
+                f"state must be a FieldCollection of {expected} scalar fields "
+                f"({', '.join(self.scene.labels)})"
+            )
+        return state.grid.shape[0]
+
+    # -- right-hand side -------------------------------------------------------------
+    def evolution_rate(self, state: FieldCollection, t: float = 0) -> FieldCollection:
+        """Evaluate the right-hand side with numpy."""
+        self._check_state(state)
+        rate = state.copy(label="evolution rate")
+        rate.data[:] = self._rate_numpy(np.asarray(state.data), t)
+        return rate
+
+    def _rate_numpy(self, data: np.ndarray, t: float) -> np.ndarray:
+        scene = self.scene
+        n = data.shape[-1]
+        op = clamped_free_operators(n)
+        pos = data.reshape(scene.num_filaments, 2, n)
+        d4r = op.fourth_derivative(pos, scene.bases)
+        rate = -d4r
+        bu = scene.bundling_number
+        ln_a = math.log(scene.eps_a)
+        for a, b in self._pairs:
+            delta = pos[a] - pos[b]
+            d2 = delta[0] ** 2 + delta[1] ** 2
+            rate[a] += ia.rotlet(delta, d2, bu[b])
+            rate[b] -= ia.rotlet(delta, d2, bu[a])
+            if scene.bending_coupling:
+                coeff = (math.log(scene.eps_h) + 0.5 * np.log(d2)) / ln_a
+                rate[a] -= coeff * d4r[b]
+                rate[b] -= coeff * d4r[a]
+            if self._rep_amp:
+                force = ia.repulsion_factor(d2, self._rep_amp, self._rep_q) * delta
+                rate[a] += force
+                rate[b] -= force
+        return rate.reshape(data.shape)
+
+    def make_evolution_rate(self, state: FieldCollection, backend) -> Callable:
+        """Compiled right-hand side for py-pde's numba backend.
+
+        The work is done by a module-level kernel compiled once and cached on disk; the
+        returned closure only binds this scene's parameters.
+        """
+        if getattr(backend, "name", backend) != "numba":
+            raise NotImplementedError(f"no compiled rate for backend {backend}")
+        n = self._check_state(state)
+        args = self._kernel_args(n)
+        kernel = _bundling_rate_kernel
+
+        def evolution_rate(state_data: np.ndarray, t: float = 0) -> np.ndarray:
+            out = np.empty_like(state_data)
+            kernel(state_data, out, *args)
+            return out
+
+        return evolution_rate
+
+    def _kernel_args(self, n: int) -> tuple:
+        op = clamped_free_operators(n)
+        scene = self.scene
+        return (
+            op.d4_bands,
+            np.asarray(op.d4_base),
+            np.ascontiguousarray(scene.bases),
+            np.ascontiguousarray(scene.bundling_number),
+            math.log(scene.eps_a),
+            math.log(scene.eps_h),
+            scene.bending_coupling,
+            float(self._rep_amp),
+            float(self._rep_q),
+        )
+
+    # -- Jacobian --------------------------------------------------------------------
+    def jacobian(self, state_data: np.ndarray, t: float = 0) -> sparse.csr_matrix:
+        r"""Sparse Jacobian :math:`\partial \dot{\mathbf{r}} / \partial \mathbf{r}` of
+        the flattened state (the ordering of ``state.data.ravel()``)."""
+        scene = self.scene
+        nf = scene.num_filaments
+        data = np.asarray(state_data).reshape(2 * nf, -1)
+        n = data.shape[-1]
+        op = clamped_free_operators(n)
+        pos = data.reshape(nf, 2, n)
+        d4 = op.d4.tocoo()
+        rows, cols, vals = [], [], []
+        for r in range(2 * nf):  # bending of every filament and component
+            rows.append(r * n + d4.row)
+            cols.append(r * n + d4.col)
+            vals.append(-d4.data)
+        grid_idx = np.arange(n)
+
+        def add_point(p, q, mat):  # mat: (2, 2, n) block, filament p row, q column
+            for c1 in range(2):
+                for c2 in range(2):
+                    rows.append((2 * p + c1) * n + grid_idx)
+                    cols.append((2 * q + c2) * n + grid_idx)
+                    vals.append(mat[c1, c2])
+
+        bu = scene.bundling_number
+        ln_a = math.log(scene.eps_a)
+        d4r = op.fourth_derivative(pos, scene.bases) if scene.bending_coupling else None
+        for a, b in self._pairs:
+            delta = pos[a] - pos[b]
+            d2 = delta[0] ** 2 + delta[1] ** 2
+            ka = ia.rotlet_derivative(delta, d2, bu[b])  # of rate[a] wrt delta
+            kb = -ia.rotlet_derivative(delta, d2, bu[a])  # of rate[b] wrt delta
+            if self._rep_amp:
+                rep = ia.repulsion_derivative(delta, d2, self._rep_amp, self._rep_q)
+                ka = ka + rep
+                kb = kb - rep
+            if scene.bending_coupling:
+                dlog = delta / (d2 * ln_a)  # gradient of the coefficient wrt delta
+                ka = ka - d4r[b][:, None, :] * dlog[None, :, :]
+                kb = kb - d4r[a][:, None, :] * dlog[None, :, :]
+                coeff = (math.log(scene.eps_h) + 0.5 * np.log(d2)) / ln_a
+                for p, q in ((a, b), (b, a)):
+                    for c in range(2):
+                        rows.append((2 * p + c) * n + d4.row)
+                        cols.append((2 * q + c) * n + d4.col)
+                        vals.append(-coeff[d4.row] * d4.data)
+            add_point(a, a, ka)
+            add_point(a, b, -ka)
+            add_point(b, a, kb)
+            add_point(b, b, -kb)
+        size = 2 * nf * n
+        return sparse.csr_matrix(
+            (np.concatenate(vals), (np.concatenate(rows), np.concatenate(cols))),
+            shape=(size, size),
+        )
+
+    def make_scipy_jacobian(self, state: FieldCollection) -> Callable:
+        """The Jacobian in SciPy's ``jac(t, y)`` convention, for py-pde's ScipySolver.
+
+        Example::
+
+            eq.solve(state, 10, solver="scipy", method="BDF",
+                     jac=eq.make_scipy_jacobian(state))
+        """
+        shape = state.data.shape
+
+        def jac(t: float, y: np.ndarray) -> sparse.csc_matrix:
+            return sparse.csc_matrix(self.jacobian(y.reshape(shape), t))
+
+        return jac
+
+    # -- diagnostics -----------------------------------------------------------------
+    def bending_energy(self, state: FieldCollection) -> np.ndarray:
+        r"""Bending energy per filament, :math:`\bar E_b = \int_0^1 (x_{ss}^2 +
+        y_{ss}^2)\, ds` (the paper's dimensionless form)."""
+        return bending_energy(self.filament_positions(state), self.scene.bases)
+
+
+def bending_energy(positions: np.ndarray, bases: np.ndarray) -> np.ndarray:
+    r""":math:`\int_0^1 |\partial_s^2 \mathbf{r}|^2 ds` for positions (N, 2, n)."""
+    n = positions.shape[-1]
+    op = clamped_free_operators(n)
+    curv = op.second_derivative(positions, bases)
+    return (curv**2).sum(axis=(1, 2)) / n
+
+
+@nb.njit(cache=True)
+def _bundling_rate_kernel(
+    data, out, bands, d4_base, bases, bu, ln_eps_a, ln_eps_h, coupling, rep_amp, rep_q
+):  # pragma: no cover - compiled
+    nrow, n = data.shape
+    nf = nrow // 2
+    d4r = np.empty_like(data)
+    for r in range(nrow):
+        base = bases[r // 2, r % 2]
+        for i in range(n):
+            acc = d4_base[i] * base
+            for k in range(7):
+                j = i + k - 3
+                if 0 <= j < n:
+                    acc += bands[i, k] * data[r, j]
+            d4r[r, i] = acc
+            out[r, i] = -acc
+    rep_exp = -(rep_q + 2.0) / 2.0
+    for a in range(nf):
+        for b in range(a + 1, nf):
+            for i in range(n):
+                dx = data[2 * a, i] - data[2 * b, i]
+                dy = data[2 * a + 1, i] - data[2 * b + 1, i]
+                d2 = dx * dx + dy * dy
+                out[2 * a, i] += -bu[b] * dy / d2
+                out[2 * a + 1, i] += bu[b] * dx / d2
+                out[2 * b, i] += bu[a] * dy / d2
+                out[2 * b + 1, i] += -bu[a] * dx / d2
+                if coupling:
+                    coeff = (ln_eps_h + 0.5 * np.log(d2)) / ln_eps_a
+                    out[2 * a, i] -= coeff * d4r[2 * b, i]
+                    out[2 * a + 1, i] -= coeff * d4r[2 * b + 1, i]
+                    out[2 * b, i] -= coeff * d4r[2 * a, i]
+                    out[2 * b + 1, i] -= coeff * d4r[2 * a + 1, i]
+                if rep_amp > 0:
+                    g = rep_amp * d2**rep_exp
+                    out[2 * a, i] += g * dx
+                    out[2 * a + 1, i] += g * dy
+                    out[2 * b, i] -= g * dx
+                    out[2 * b + 1, i] -= g * dy

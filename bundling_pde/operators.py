@@ -1,0 +1,162 @@
+r"""The clamped-free fourth difference on py-pde's cell-centred grid.
+
+py-pde's boundary conditions cannot express a clamped end (a value and a derivative
+on the same side, py-pde issue #309), so the operator is built here. On
+``CartesianGrid([[0, 1]], n)`` the unknowns sit at :math:`s_i = (i + 1/2) h`,
+:math:`h = 1/n`. Two ghost layers on each side are filled by the polynomial of degree
+five that passes through the four nearest unknowns and satisfies the two end
+conditions,
+
+.. math::
+    u(0) = u_0, \quad u'(0) = 0 \quad \text{(clamped)}, \qquad
+    u''(1) = 0, \quad u'''(1) = 0 \quad \text{(free)},
+
+so the ghost values are accurate to :math:`O(h^6)` and the central stencil
+
+.. math::
+    (\partial_s^4 u)_i \approx
+        \frac{u_{i-2} - 4 u_{i-1} + 6 u_i - 4 u_{i+1} + u_{i+2}}{h^4}
+
+has a local error of :math:`O(h^2)` in every row, the boundary rows included. The
+resulting operator is affine, :math:`\partial_s^4 u \approx D u + b\,u_0`, with a
+banded :math:`D` (three diagonals on each side). ``tests/test_operators.py`` measures
+its order on a manufactured solution and the order of the solution it produces.
+
+.. autosummary::
+   :nosignatures:
+
+   ClampedFreeOperators
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from functools import lru_cache
+
+import numpy as np
+from scipy import sparse
+
+CLOSURE_POINTS = 4
+"""int: unknowns next to each end used by the ghost-point polynomial"""
+
+
+def _ghost_weights(n: int, side: str, npts: int) -> tuple[np.ndarray, np.ndarray]:
+    """Weights expressing the two ghost values of one end by nearby unknowns.
+
+    Returns:
+        (idx, W): `idx` are the unknowns used; row k of `W` gives ghost k (nearest
+        first) as ``W[k, 0] * u_end + W[k, 1:] @ u[idx]`` where `u_end` is the clamped
+        value (its weight is zero at the free end).
+    """
+    h = 1.0 / n
+    s = (np.arange(n) + 0.5) * h
+    m = npts + 2  # polynomial degree + 1
+    k = np.arange(m)
+    if side == "clamped":
+        s_end, idx = 0.0, np.arange(npts)
+        s_ghost = np.array([-0.5 * h, -1.5 * h])
+        cond = [np.where(k == 0, 1.0, 0.0), np.where(k == 1, 1.0, 0.0)]
+    else:
+        s_end, idx = 1.0, n - 1 - np.arange(npts)
+        s_ghost = np.array([1 + 0.5 * h, 1 + 1.5 * h])
+        cond = [np.where(k == 2, 2.0, 0.0), np.where(k == 3, 6.0, 0.0)]
+    # scaled monomials ((s - s_end)/h)^k keep the system well conditioned; the
+    # derivative conditions have zero right-hand sides, so their 1/h^p drops out
+    vand = np.array(cond + [((s[i] - s_end) / h) ** k for i in idx])
+    ext = np.array([((g - s_end) / h) ** k for g in s_ghost])
+    weights = ext @ np.linalg.inv(vand)
+    # columns of `weights`: [condition 0, condition 1, u[idx]...]
+    w_end = weights[:, 0] if side == "clamped" else np.zeros(2)
+    return idx, np.c_[w_end, weights[:, 2:]]
+
+
+@dataclass(frozen=True)
+class ClampedFreeOperators:
+    r"""Discrete :math:`\partial_s^2` and :math:`\partial_s^4` of a clamped-free rod.
+
+    Attributes:
+        n (int): number of grid points
+        d4 (:class:`scipy.sparse.csr_matrix`): :math:`D`, the linear part of the
+            fourth difference
+        d4_base (:class:`numpy.ndarray`): :math:`b`, its response to the clamped value
+        d2 (:class:`scipy.sparse.csr_matrix`): linear part of the second difference
+        d2_base (:class:`numpy.ndarray`): its response to the clamped value
+        d4_bands (:class:`numpy.ndarray`): `d4` as an (n, 7) array, column k holding
+            the coefficient of :math:`u_{i+k-3}` in row i (for compiled kernels)
+    """
+
+    n: int
+    d4: sparse.csr_matrix
+    d4_base: np.ndarray
+    d2: sparse.csr_matrix
+    d2_base: np.ndarray
+    d4_bands: np.ndarray
+
+    def fourth_derivative(self, u: np.ndarray, u_end: np.ndarray | float) -> np.ndarray:
+        r"""Apply :math:`\partial_s^4` to the rows of `u` clamped at `u_end`.
+
+        Args:
+            u (:class:`numpy.ndarray`): values, grid along the last axis
+            u_end: clamped values at s = 0, broadcastable to ``u.shape[:-1]``
+        """
+        return _apply(self.d4, u) + np.multiply.outer(u_end, self.d4_base)
+
+    def second_derivative(self, u: np.ndarray, u_end: np.ndarray | float) -> np.ndarray:
+        r"""Apply :math:`\partial_s^2` to the rows of `u` clamped at `u_end`."""
+        return _apply(self.d2, u) + np.multiply.outer(u_end, self.d2_base)
+
+
+def _apply(mat: sparse.csr_matrix, u: np.ndarray) -> np.ndarray:
+    """Apply `mat` along the last axis of `u`."""
+    flat = u.reshape(-1, u.shape[-1])
+    return (mat @ flat.T).T.reshape(u.shape)
+
+
+@lru_cache(maxsize=32)
+def clamped_free_operators(n: int) -> ClampedFreeOperators:
+    """Build the clamped-free operators on `n` cell-centred points of [0, 1].
+
+    Args:
+        n (int): number of grid points, at least 2 * CLOSURE_POINTS
+    """
+    npts = CLOSURE_POINTS
+    if int(n) != n or n < 2 * npts:
+        raise ValueError(f"grid_points must be an integer >= {2 * npts}, got {n}")
+    n = int(n)
+    h = 1.0 / n
+    # extension matrix: u_ext[k + 2] = (G @ u)[k] + g[k] * u_end for k = -2 .. n+1
+    ext = np.zeros((n + 4, n))
+    ext_end = np.zeros(n + 4)
+    ext[2 : n + 2] = np.eye(n)
+    idx, w = _ghost_weights(n, "clamped", npts)
+    for k, row in ((1, 0), (0, 1)):  # u_{-1} -> position 1, u_{-2} -> position 0
+        ext[k, idx] = w[row, 1:]
+        ext_end[k] = w[row, 0]
+    idx, w = _ghost_weights(n, "free", npts)
+    for k, row in ((n + 2, 0), (n + 3, 1)):
+        ext[k, idx] = w[row, 1:]
+    stencil4 = np.array([1.0, -4.0, 6.0, -4.0, 1.0]) / h**4
+    stencil2 = np.array([1.0, -2.0, 1.0]) / h**2
+    s4 = sparse.diags(stencil4, np.arange(5), shape=(n, n + 4))
+    s2 = sparse.diags(stencil2, np.arange(3) + 1, shape=(n, n + 4))
+    d4 = np.asarray(s4 @ ext)
+    d2 = np.asarray(s2 @ ext)
+    d4[np.abs(d4) < 1e-12 * np.abs(d4).max()] = 0.0
+    bands = np.zeros((n, 7))
+    for i in range(n):
+        for k in range(7):
+            j = i + k - 3
+            if 0 <= j < n:
+                bands[i, k] = d4[i, j]
+    if not np.allclose(d4[np.abs(np.subtract.outer(np.arange(n), np.arange(n))) > 3], 0):
+        raise AssertionError("fourth difference is wider than seven bands")
+    for arr in (bands, ext_end):
+        arr.setflags(write=False)
+    return ClampedFreeOperators(
+        n=n,
+        d4=sparse.csr_matrix(d4),
+        d4_base=s4 @ ext_end,
+        d2=sparse.csr_matrix(d2),
+        d2_base=s2 @ ext_end,
+        d4_bands=bands,
+    )

@@ -1,0 +1,231 @@
+r"""Symmetric rings of N identical filaments solved as one filament.
+
+For N filaments evenly on a circle of diameter 1 about the origin, all with the same
+per-filament Bundling number :math:`\mathrm{Bu}`, filament n is filament 1 turned by
+:math:`(n-1)\theta`, :math:`\theta = 2\pi/N`, and filament 1 obeys the paper's
+Eq. ``eq:finalN`` (Eq. ``2filaments_components`` for N = 2):
+
+.. math::
+    \partial_t \mathbf{r} + \left[1 + \frac{\beta_N - \ln(\epsilon_h |\mathbf{r}|)}
+        {\ln\epsilon_a}\right] \partial_s^4 \mathbf{r}
+    = \frac{(N-1)\,\mathrm{Bu}}{2}\, \frac{\mathbf{e}_z \times \mathbf{r}}{|\mathbf{r}|^2}
+      + k S_N \frac{q c^q}{|\mathbf{r}|^{q+2}} \mathbf{r},
+
+.. math::
+    \beta_N = \sum_{j=2}^N \cos\phi_j \ln\sqrt{2 - 2\cos\phi_j}, \qquad
+    S_N = \sum_{j=2}^N \frac{1 - \cos\phi_j}{(2 - 2\cos\phi_j)^{(q+2)/2}}, \qquad
+    \phi_j = (j-1)\theta,
+
+where the last term is the repulsion of :mod:`bundling_pde.scene` summed over the ring.
+The paper's N-filament number is :math:`\mathrm{Bu}_N = (N-1)\mathrm{Bu}`. The state
+holds only filament 1 (labels ``x1, y1``); :meth:`RingPDE.expand` rebuilds the others.
+
+.. autosummary::
+   :nosignatures:
+
+   RingPDE
+   beta_n
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Callable
+
+import numba as nb
+import numpy as np
+from pde import CartesianGrid, FieldCollection, PDEBase, ScalarField
+from scipy import sparse
+
+from . import interactions as ia
+from .model import bending_energy, make_grid
+from .operators import clamped_free_operators
+from .scene import Scene
+
+
+def beta_n(num_filaments: int) -> float:
+    r""":math:`\beta_N` of Eq. ``eq:finalN`` (:math:`\beta_2 = -\ln 2`)."""
+    phi = 2 * np.pi * np.arange(1, num_filaments) / num_filaments
+    return float(np.sum(np.cos(phi) * np.log(np.sqrt(2 - 2 * np.cos(phi)))))
+
+
+def _repulsion_ring_sum(num_filaments: int, q: float) -> float:
+    phi = 2 * np.pi * np.arange(1, num_filaments) / num_filaments
+    w2 = 2 - 2 * np.cos(phi)
+    return float(np.sum((1 - np.cos(phi)) * w2 ** (-(q + 2) / 2)))
+
+
+class RingPDE(PDEBase):
+    r"""Filament 1 of a symmetric ring of N identical filaments (Eq. ``eq:finalN``).
+
+    Args:
+        scene (:class:`~bundling_pde.scene.Scene`): a ring scene
+            (:meth:`~bundling_pde.scene.Scene.ring_symmetry` must be N >= 2)
+    """
+
+    explicit_time_dependence = False
+
+    def __init__(self, scene: Scene):
+        super().__init__()
+        num = scene.ring_symmetry()
+        if num < 2:
+            raise ValueError(
+                "RingPDE needs N >= 2 identical filaments evenly on the circle of "
+                "diameter 1 about the origin (see Scene.ring)"
+            )
+        self.scene = scene
+        self.num_filaments = num
+        self.beta = beta_n(num)
+        bu = float(scene.bundling_number[0])
+        self._rotlet = (num - 1) * bu / 2
+        rep = scene.repulsion
+        self._rep_q = rep.q if rep is not None else 4.0
+        self._rep_amp = (
+            ia.repulsion_amplitude(scene.eps_a, scene.eps_h, rep.q, rep.strength)
+            * _repulsion_ring_sum(num, rep.q)
+            if scene.repulsion_active
+            else 0.0
+        )
+        self._base = np.ascontiguousarray(scene.bases[:1])
+
+    def get_initial_state(self, grid: CartesianGrid | int) -> FieldCollection:
+        """Filament 1 straight, on `grid` (a grid or its number of points)."""
+        grid = make_grid(grid)
+        b = self.scene.bases[0]
+        return FieldCollection(
+            [ScalarField(grid, b[0], label="x1"), ScalarField(grid, b[1], label="y1")]
+        )
+
+    def filament_positions(self, state: FieldCollection) -> np.ndarray:
+        """Positions of all N filaments, shape (N, 2, n), by rotating filament 1."""
+        r = np.asarray(state.data).reshape(2, -1)
+        theta = 2 * np.pi * np.arange(self.num_filaments) / self.num_filaments
+        c, s = np.cos(theta)[:, None], np.sin(theta)[:, None]
+        return np.stack([c * r[0] - s * r[1], s * r[0] + c * r[1]], axis=1)
+
+    def expand(self, state: FieldCollection) -> FieldCollection:
+        """The full N-filament state (labels ``x1, y1, ..., xN, yN``)."""
+        pos = self.filament_positions(state)
+        fields = [
+            ScalarField(state.grid, pos[k, c], label=f"{'xy'[c]}{k + 1}")
+            for k in range(self.num_filaments)
+            for c in range(2)
+        ]
+        return FieldCollection(fields)
+
+    def _coefficient(self, rho2: np.ndarray):
+        """Bending coefficient K(|r|) and its derivative dK/d(rho2)."""
+        scene = self.scene
+        if not scene.bending_coupling:
+            return 1.0, 0.0
+        ln_a = math.log(scene.eps_a)
+        coeff = 1 + (self.beta - math.log(scene.eps_h) - 0.5 * np.log(rho2)) / ln_a
+        return coeff, -0.5 / (rho2 * ln_a)
+
+    def _rate_numpy(self, data: np.ndarray, t: float) -> np.ndarray:
+        r = data.reshape(2, -1)
+        op = clamped_free_operators(r.shape[-1])
+        d4r = op.fourth_derivative(r, self._base[0])
+        rho2 = r[0] ** 2 + r[1] ** 2
+        coeff, _ = self._coefficient(rho2)
+        rate = -coeff * d4r + ia.rotlet(r, rho2, self._rotlet)
+        if self._rep_amp:
+            rate += ia.repulsion_factor(rho2, self._rep_amp, self._rep_q) * r
+        return rate.reshape(data.shape)
+
+    def evolution_rate(self, state: FieldCollection, t: float = 0) -> FieldCollection:
+        """Evaluate the right-hand side with numpy."""
+        rate = state.copy(label="evolution rate")
+        rate.data[:] = self._rate_numpy(np.asarray(state.data), t)
+        return rate
+
+    def make_evolution_rate(self, state: FieldCollection, backend) -> Callable:
+        """Compiled right-hand side for py-pde's numba backend."""
+        if getattr(backend, "name", backend) != "numba":
+            raise NotImplementedError(f"no compiled rate for backend {backend}")
+        op = clamped_free_operators(state.grid.shape[0])
+        scene = self.scene
+        args = (
+            op.d4_bands,
+            np.asarray(op.d4_base),
+            self._base[0].copy(),
+            self._rotlet,
+            math.log(scene.eps_a),
+            math.log(scene.eps_h),
+            self.beta,
+            scene.bending_coupling,
+            float(self._rep_amp),
+            float(self._rep_q),
+        )
+        kernel = _ring_rate_kernel
+
+        def evolution_rate(state_data: np.ndarray, t: float = 0) -> np.ndarray:
+            out = np.empty_like(state_data)
+            kernel(state_data, out, *args)
+            return out
+
+        return evolution_rate
+
+    def jacobian(self, state_data: np.ndarray, t: float = 0) -> sparse.csr_matrix:
+        """Sparse Jacobian of the flattened state (x1 then y1)."""
+        r = np.asarray(state_data).reshape(2, -1)
+        n = r.shape[-1]
+        op = clamped_free_operators(n)
+        d4r = op.fourth_derivative(r, self._base[0])
+        rho2 = r[0] ** 2 + r[1] ** 2
+        coeff, dcoeff = self._coefficient(rho2)
+        point = ia.rotlet_derivative(r, rho2, self._rotlet)
+        if self._rep_amp:
+            point = point + ia.repulsion_derivative(r, rho2, self._rep_amp, self._rep_q)
+        # -d(coeff)/dr * d4r: coefficient depends on rho2, d(rho2)/dr = 2 r
+        point = point - d4r[:, None, :] * (2 * dcoeff * r)[None, :, :]
+        bend = -sparse.diags(np.broadcast_to(coeff, (n,))) @ op.d4
+        blocks = [[None, None], [None, None]]
+        for c1 in range(2):
+            for c2 in range(2):
+                block = sparse.diags(point[c1, c2])
+                blocks[c1][c2] = block + bend if c1 == c2 else block
+        return sparse.csr_matrix(sparse.block_array(blocks))
+
+    def make_scipy_jacobian(self, state: FieldCollection) -> Callable:
+        """The Jacobian in SciPy's ``jac(t, y)`` convention."""
+        shape = state.data.shape
+
+        def jac(t: float, y: np.ndarray) -> sparse.csc_matrix:
+            return sparse.csc_matrix(self.jacobian(y.reshape(shape), t))
+
+        return jac
+
+    def bending_energy(self, state: FieldCollection) -> np.ndarray:
+        r"""Bending energy :math:`\int_0^1 |\partial_s^2\mathbf{r}|^2 ds` of each of the
+        N filaments (all equal by symmetry)."""
+        return bending_energy(self.filament_positions(state), self.scene.bases)
+
+
+@nb.njit(cache=True)
+def _ring_rate_kernel(
+    data, out, bands, d4_base, base, rotlet, ln_eps_a, ln_eps_h, beta, coupling,
+    rep_amp, rep_q,
+):  # pragma: no cover - compiled
+    n = data.shape[1]
+    rep_exp = -(rep_q + 2.0) / 2.0
+    for i in range(n):
+        d4x = d4_base[i] * base[0]
+        d4y = d4_base[i] * base[1]
+        for k in range(7):
+            j = i + k - 3
+            if 0 <= j < n:
+                d4x += bands[i, k] * data[0, j]
+                d4y += bands[i, k] * data[1, j]
+        x = data[0, i]
+        y = data[1, i]
+        rho2 = x * x + y * y
+        coeff = 1.0
+        if coupling:
+            coeff = 1.0 + (beta - ln_eps_h - 0.5 * np.log(rho2)) / ln_eps_a
+        out[0, i] = -coeff * d4x - rotlet * y / rho2
+        out[1, i] = -coeff * d4y + rotlet * x / rho2
+        if rep_amp > 0:
+            g = rep_amp * rho2**rep_exp
+            out[0, i] += g * x
+            out[1, i] += g * y

@@ -1,0 +1,376 @@
+"""A scene: where the filaments stand, how fast they turn, and which terms are on.
+
+All lengths in the plane are in units of the base spacing :math:`h_0`, arclength in
+units of the filament length :math:`L`. Filament :math:`j` turns with the Bundling
+number
+
+.. math::
+    \mathrm{Bu}_j = \frac{\epsilon_a^2 \omega_j}{\epsilon_h^2},
+    \qquad \epsilon_a = a/L, \quad \epsilon_h = h_0/L,
+
+signed: a negative value is counter-rotation. The scene file is TOML::
+
+    eps_a = 1e-3
+    eps_h = 0.1
+
+    [[filament]]
+    base = [0.0, -0.5]
+    bu = 30
+
+    [[filament]]
+    base = [0.0, 0.5]
+    bu = 30
+
+    [repulsion]          # optional; `strength = 0` switches it off
+    q = 4
+    strength = 100.0
+
+    [hydrodynamics]      # optional
+    bending_coupling = true
+
+.. autosummary::
+   :nosignatures:
+
+   Repulsion
+   Scene
+"""
+
+from __future__ import annotations
+
+import math
+import tomllib
+from dataclasses import dataclass, field, replace
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+DEFAULT_EPS_A = 1e-3
+"""float: filament radius over length used throughout the paper"""
+DEFAULT_EPS_H = 0.1
+"""float: base spacing over length used throughout the paper"""
+
+
+@dataclass(frozen=True)
+class Repulsion:
+    r"""Short-range repulsion between filaments (paper, Sec. Numerical procedure).
+
+    The paper's potential is
+
+    .. math::
+        V(d) = \left(\frac{2 \epsilon_a}{\epsilon_h d}\right)^q,
+
+    with :math:`d` the in-plane distance in units of :math:`h_0`. The force density on
+    filament :math:`i` from filament :math:`j` (units of the bending force
+    :math:`A \epsilon_h / L^3`, like every term of the equation) is
+
+    .. math::
+        \mathbf{f}_{ij} = -k \frac{\partial V}{\partial \mathbf{r}_i}
+            = k \, \frac{q V(d)}{d^2} (\mathbf{r}_i - \mathbf{r}_j),
+
+    with strength :math:`k`. The paper does not give its prefactor; :math:`k = 100`
+    keeps the minimum distance at about three filament radii in the crossing
+    states, as in the paper (measured by ``benchmarks/bench_solvers.py``, see README).
+
+    Args:
+        q (float): exponent of the potential (the paper: 4; it also tried 6)
+        strength (float): prefactor :math:`k`; zero switches the repulsion off
+    """
+
+    q: float = 4.0
+    strength: float = 100.0
+
+    def __post_init__(self):
+        _check_finite("repulsion.q", self.q)
+        _check_finite("repulsion.strength", self.strength)
+        if self.q < 1:
+            raise ValueError(f"repulsion.q must be >= 1, got {self.q}")
+        if self.strength < 0:
+            raise ValueError(
+                f"repulsion.strength must be >= 0 (0 switches it off), got "
+                f"{self.strength}"
+            )
+
+    @property
+    def active(self) -> bool:
+        """bool: whether the repulsion contributes at all"""
+        return self.strength > 0
+
+
+@dataclass(frozen=True)
+class Scene:
+    r"""N filaments: bases, Bundling numbers, slenderness and the terms that are on.
+
+    Args:
+        bases (array of shape (N, 2)):
+            Clamped base positions :math:`\mathbf{r}_0` in units of :math:`h_0`.
+        bundling_number (float or sequence of N floats):
+            The per-filament Bundling number :math:`\mathrm{Bu}_j` of the general
+            equation (signed). For the paper's N-filament ring number
+            :math:`\mathrm{Bu}_N = (N-1) \mathrm{Bu}_j` use :meth:`ring`.
+        eps_a (float):
+            :math:`a/L`, with :math:`0 < \epsilon_a < \epsilon_h`.
+        eps_h (float):
+            :math:`h_0/L`, with :math:`\epsilon_h < 1`.
+        repulsion (:class:`Repulsion` or None):
+            Short-range repulsion; `None` leaves it out.
+        bending_coupling (bool):
+            Whether the stokeslet term
+            :math:`-\ln(\epsilon_h d)/\ln(\epsilon_a)\,\partial_s^4 \mathbf{r}_j`
+            is included.
+    """
+
+    bases: np.ndarray
+    bundling_number: np.ndarray
+    eps_a: float = DEFAULT_EPS_A
+    eps_h: float = DEFAULT_EPS_H
+    repulsion: Repulsion | None = field(default_factory=Repulsion)
+    bending_coupling: bool = True
+
+    def __post_init__(self):
+        bases = np.array(self.bases, dtype=float)
+        if bases.ndim == 1 and bases.size == 2:
+            bases = bases[None, :]
+        if bases.ndim != 2 or bases.shape[1] != 2 or bases.shape[0] < 1:
+            raise ValueError(
+                "bases must have shape (N, 2) with at least one filament, got shape "
+                f"{bases.shape}"
+            )
+        if not np.all(np.isfinite(bases)):
+            raise ValueError("bases must be finite numbers")
+        n_fil = bases.shape[0]
+        bu = np.array(self.bundling_number, dtype=float)
+        if bu.ndim == 0:
+            bu = np.full(n_fil, float(bu))
+        if bu.shape != (n_fil,):
+            raise ValueError(
+                f"bundling_number must be one number or one per filament ({n_fil}), "
+                f"got {bu.size} values"
+            )
+        if not np.all(np.isfinite(bu)):
+            raise ValueError("bundling_number must be finite numbers")
+        _check_finite("eps_a", self.eps_a)
+        _check_finite("eps_h", self.eps_h)
+        if not 0 < self.eps_h < 1:
+            raise ValueError(f"eps_h must lie in (0, 1), got {self.eps_h}")
+        if not 0 < self.eps_a < self.eps_h:
+            raise ValueError(
+                f"eps_a must lie in (0, eps_h) = (0, {self.eps_h}), got {self.eps_a}"
+            )
+        radius = self.eps_a / self.eps_h  # filament radius in units of h0
+        for i in range(n_fil):
+            for j in range(i):
+                dist = float(np.hypot(*(bases[i] - bases[j])))
+                if dist == 0:
+                    raise ValueError(
+                        f"bases of filaments {j + 1} and {i + 1} coincide at "
+                        f"{bases[i].tolist()}"
+                    )
+                if dist < 2 * radius:
+                    raise ValueError(
+                        f"bases of filaments {j + 1} and {i + 1} are {dist:g} apart, "
+                        f"closer than two filament radii (2 eps_a/eps_h = "
+                        f"{2 * radius:g}): the filaments would overlap"
+                    )
+        if self.repulsion is not None and not isinstance(self.repulsion, Repulsion):
+            raise ValueError("repulsion must be a Repulsion or None")
+        bases.setflags(write=False)
+        bu.setflags(write=False)
+        object.__setattr__(self, "bases", bases)
+        object.__setattr__(self, "bundling_number", bu)
+        object.__setattr__(self, "bending_coupling", bool(self.bending_coupling))
+
+    @property
+    def num_filaments(self) -> int:
+        """int: the number N of filaments"""
+        return len(self.bases)
+
+    @property
+    def filament_radius(self) -> float:
+        r"""float: filament radius :math:`\epsilon_a/\epsilon_h` in units of h0"""
+        return self.eps_a / self.eps_h
+
+    @property
+    def labels(self) -> list[str]:
+        """list of str: field labels, ``x1, y1, x2, y2, ...``"""
+        return [f"{c}{k + 1}" for k in range(self.num_filaments) for c in "xy"]
+
+    @property
+    def repulsion_active(self) -> bool:
+        """bool: whether a repulsion term is included"""
+        return self.repulsion is not None and self.repulsion.active
+
+    def with_bundling_number(self, bundling_number) -> Scene:
+        """Return a copy with other Bundling numbers (one value or one per filament)."""
+        return replace(self, bundling_number=bundling_number)
+
+    @classmethod
+    def two_filaments(cls, bundling_number: float = 30.0, **kwargs) -> Scene:
+        """The paper's symmetric pair: bases at (0, -1/2) and (0, 1/2)."""
+        return cls([[0.0, -0.5], [0.0, 0.5]], bundling_number, **kwargs)
+
+    @classmethod
+    def ring(
+        cls,
+        num_filaments: int,
+        bundling_number: float,
+        *,
+        ring_number: bool = False,
+        **kwargs,
+    ) -> Scene:
+        r"""N filaments evenly on a circle of diameter 1 (paper, Sec. N filaments).
+
+        Filament n stands at :math:`(\sin((n-1)\theta)/2, -\cos((n-1)\theta)/2)` with
+        :math:`\theta = 2\pi/N`.
+
+        Args:
+            num_filaments (int): N >= 2
+            bundling_number (float):
+                The per-filament :math:`\mathrm{Bu}_j`, or with `ring_number=True` the
+                paper's N-filament number
+                :math:`\mathrm{Bu}_N = (N - 1)\,\mathrm{Bu}_j` (Eq. ``eq:finalN``).
+            ring_number (bool): whether `bundling_number` is :math:`\mathrm{Bu}_N`
+            **kwargs: further :class:`Scene` arguments
+        """
+        if int(num_filaments) != num_filaments or num_filaments < 2:
+            raise ValueError(f"num_filaments must be an integer >= 2, got {num_filaments}")
+        n = int(num_filaments)
+        theta = 2 * np.pi * np.arange(n) / n
+        bases = np.c_[np.sin(theta) / 2, -np.cos(theta) / 2]
+        bu = bundling_number / (n - 1) if ring_number else bundling_number
+        return cls(bases, bu, **kwargs)
+
+    @classmethod
+    def from_dict(cls, data: dict[str, Any]) -> Scene:
+        """Build a scene from the dictionary of a scene file (see module docstring)."""
+        if not isinstance(data, dict):
+            raise ValueError("a scene must be a table of parameters")
+        known = {"eps_a", "eps_h", "filament", "repulsion", "hydrodynamics"}
+        unknown = set(data) - known
+        if unknown:
+            raise ValueError(
+                f"unknown scene parameter(s) {sorted(unknown)}; allowed: {sorted(known)}"
+            )
+        filaments = data.get("filament")
+        if not isinstance(filaments, list) or not filaments:
+            raise ValueError("filament: a scene needs at least one [[filament]] table")
+        bases, bus = [], []
+        for k, fil in enumerate(filaments, start=1):
+            if not isinstance(fil, dict):
+                raise ValueError(f"filament {k}: must be a table with base and bu")
+            extra = set(fil) - {"base", "bu"}
+            if extra:
+                raise ValueError(f"filament {k}: unknown key(s) {sorted(extra)}")
+            if "base" not in fil:
+                raise ValueError(f"filament {k}: base = [x, y] is missing")
+            if "bu" not in fil:
+                raise ValueError(f"filament {k}: bu (its Bundling number) is missing")
+            base = fil["base"]
+            if not (
+                isinstance(base, list)
+                and len(base) == 2
+                and all(_is_number(v) for v in base)
+            ):
+                raise ValueError(f"filament {k}: base must be [x, y] numbers, got {base}")
+            if not _is_number(fil["bu"]):
+                raise ValueError(f"filament {k}: bu must be a number, got {fil['bu']}")
+            bases.append([float(v) for v in base])
+            bus.append(float(fil["bu"]))
+        kwargs: dict[str, Any] = {}
+        for key in ("eps_a", "eps_h"):
+            if key in data:
+                if not _is_number(data[key]):
+                    raise ValueError(f"{key} must be a number, got {data[key]!r}")
+                kwargs[key] = float(data[key])
+        if "repulsion" in data:
+            rep = data["repulsion"]
+            if not isinstance(rep, dict) or set(rep) - {"q", "strength"}:
+                raise ValueError("repulsion: a table with keys q and strength")
+            for key, value in rep.items():
+                if not _is_number(value):
+                    raise ValueError(f"repulsion.{key} must be a number, got {value!r}")
+            kwargs["repulsion"] = Repulsion(**{k: float(v) for k, v in rep.items()})
+        if "hydrodynamics" in data:
+            hyd = data["hydrodynamics"]
+            if not isinstance(hyd, dict) or set(hyd) - {"bending_coupling"}:
+                raise ValueError("hydrodynamics: a table with key bending_coupling")
+            if "bending_coupling" in hyd:
+                if not isinstance(hyd["bending_coupling"], bool):
+                    raise ValueError("hydrodynamics.bending_coupling must be true/false")
+                kwargs["bending_coupling"] = hyd["bending_coupling"]
+        return cls(np.array(bases), np.array(bus), **kwargs)
+
+    @classmethod
+    def from_file(cls, path: str | Path) -> Scene:
+        """Read a TOML scene file (see module docstring for the format)."""
+        path = Path(path)
+        try:
+            text = path.read_text()
+        except OSError as err:
+            raise ValueError(f"scene file {path}: cannot be read ({err.strerror})") from None
+        try:
+            data = tomllib.loads(text)
+        except tomllib.TOMLDecodeError as err:
+            raise ValueError(f"scene file {path}: not valid TOML ({err})") from None
+        return cls.from_dict(data)
+
+    def to_dict(self) -> dict[str, Any]:
+        """The scene as a dictionary in scene-file form (JSON and TOML friendly)."""
+        data: dict[str, Any] = {
+            "eps_a": self.eps_a,
+            "eps_h": self.eps_h,
+            "filament": [
+                {"base": [float(v) for v in b], "bu": float(bu)}
+                for b, bu in zip(self.bases, self.bundling_number, strict=True)
+            ],
+            "hydrodynamics": {"bending_coupling": self.bending_coupling},
+        }
+        if self.repulsion is not None:
+            data["repulsion"] = {
+                "q": self.repulsion.q,
+                "strength": self.repulsion.strength,
+            }
+        else:
+            data["repulsion"] = {"q": 4.0, "strength": 0.0}
+        return data
+
+    def to_toml(self) -> str:
+        """The scene as the text of a TOML scene file."""
+        d = self.to_dict()
+        lines = [f"eps_a = {d['eps_a']!r}", f"eps_h = {d['eps_h']!r}", ""]
+        for fil in d["filament"]:
+            lines += ["[[filament]]", f"base = {fil['base']!r}", f"bu = {fil['bu']!r}", ""]
+        rep = d["repulsion"]
+        lines += ["[repulsion]", f"q = {rep['q']!r}", f"strength = {rep['strength']!r}", ""]
+        coupling = "true" if self.bending_coupling else "false"
+        lines += ["[hydrodynamics]", f"bending_coupling = {coupling}", ""]
+        return "\n".join(lines)
+
+    def ring_symmetry(self, *, tol: float = 1e-9) -> int:
+        """Number N if the scene is a symmetric ring about the origin, else 0.
+
+        A ring has N >= 2 bases evenly spaced on a circle of radius 1/2 centred at the
+        origin, listed in counter-clockwise order starting at angle -pi/2 (the paper's
+        numbering), and identical Bundling numbers. Such a scene is solved as a single
+        filament with the paper's reduced equation.
+        """
+        n = self.num_filaments
+        if n < 2 or np.ptp(self.bundling_number) > tol * max(
+            1, np.abs(self.bundling_number).max()
+        ):
+            return 0
+        expected = Scene.ring(n, 1.0, eps_a=self.eps_a, eps_h=self.eps_h).bases
+        if np.allclose(self.bases, expected, atol=tol, rtol=0):
+            return n
+        return 0
+
+
+def _is_number(value) -> bool:
+    return isinstance(value, int | float) and not isinstance(value, bool)
+
+
+def _check_finite(name: str, value) -> None:
+    if not _is_number(value) and not isinstance(value, np.floating):
+        raise ValueError(f"{name} must be a number, got {value!r}")
+    if not math.isfinite(value):
+        raise ValueError(f"{name} must be finite, got {value}")

@@ -1,0 +1,93 @@
+"""HDF5 runs that carry their scene, loaded back as scene plus trajectory.
+
+A run is written with py-pde's :class:`~pde.storage.FileStorage`; its ``info`` holds
+the scene (in scene-file form), whether the reduced ring equation was solved, and the
+package version, so :func:`load_run` rebuilds the PDE and every filament's positions.
+
+.. autosummary::
+   :nosignatures:
+
+   run_storage
+   load_run
+   StoredRun
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+from pde import FileStorage
+
+from .scene import Scene
+
+FORMAT = "bundling_pde.run/1"
+"""str: identifies files written by :func:`run_storage`"""
+
+
+def run_storage(path: str | Path, scene: Scene, *, reduced: bool) -> FileStorage:
+    """A py-pde FileStorage at `path` that records `scene` alongside the states.
+
+    Args:
+        path: the HDF5 file to write (truncated on first write)
+        scene (:class:`~bundling_pde.scene.Scene`): the scene being solved
+        reduced (bool): whether the state is the reduced ring (filament 1 only)
+    """
+    path = Path(path)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    info = {"format": FORMAT, "scene": scene.to_dict(), "reduced": bool(reduced)}
+    return FileStorage(path, info=info, write_mode="truncate_once")
+
+
+@dataclass
+class StoredRun:
+    """A stored run: its scene, the PDE, times and every filament's positions.
+
+    Attributes:
+        scene (:class:`~bundling_pde.scene.Scene`): the scene of the run
+        eq: the PDE that was solved (full or reduced)
+        times (:class:`numpy.ndarray`): the stored times
+        positions (:class:`numpy.ndarray`): shape (times, N, 2, n)
+        storage (:class:`~pde.storage.FileStorage`): the underlying py-pde storage
+    """
+
+    scene: Scene
+    eq: object
+    times: np.ndarray
+    positions: np.ndarray
+    storage: FileStorage
+
+    @property
+    def bending_energy(self) -> np.ndarray:
+        """:class:`numpy.ndarray`: bending energy, shape (times, N)"""
+        from .model import bending_energy
+
+        return np.array([bending_energy(p, self.scene.bases) for p in self.positions])
+
+    @property
+    def arclength(self) -> np.ndarray:
+        """:class:`numpy.ndarray`: the grid points s_i"""
+        n = self.positions.shape[-1]
+        return (np.arange(n) + 0.5) / n
+
+
+def load_run(path: str | Path) -> StoredRun:
+    """Load a run written through :func:`run_storage` (e.g. by ``bundling-pde run``).
+
+    Raises:
+        ValueError: if the file is missing or was not written by bundling_pde
+    """
+    from .run import make_pde
+
+    path = Path(path)
+    if not path.is_file():
+        raise ValueError(f"run file {path} does not exist")
+    storage = FileStorage(path, write_mode="read_only")
+    info = storage.info
+    if info.get("format") != FORMAT or "scene" not in info:
+        raise ValueError(f"run file {path} was not written by bundling_pde")
+    scene = Scene.from_dict(info["scene"])
+    eq = make_pde(scene, reduce=bool(info.get("reduced")))
+    positions = np.array([eq.filament_positions(field) for field in storage])
+    return StoredRun(scene, eq, np.array(storage.times), positions, storage)
