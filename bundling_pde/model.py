@@ -169,7 +169,6 @@ class BundlingPDE(PDEBase):
         scene = self.scene
         return (
             op.d4_bands,
-            np.asarray(op.d4_base),
             np.ascontiguousarray(scene.bases),
             np.ascontiguousarray(scene.bundling_number),
             math.log(scene.eps_a),
@@ -268,7 +267,7 @@ def bending_energy(positions: np.ndarray, bases: np.ndarray) -> np.ndarray:
 
 @nb.njit(cache=True)
 def _bundling_rate_kernel(
-    data, out, bands, d4_base, bases, bu, ln_eps_a, ln_eps_h, coupling, rep_amp, rep_q
+    data, out, bands, bases, bu, ln_eps_a, ln_eps_h, coupling, rep_amp, rep_q
 ):  # pragma: no cover - compiled
     nrow, n = data.shape
     nf = nrow // 2
@@ -276,11 +275,11 @@ def _bundling_rate_kernel(
     for r in range(nrow):
         base = bases[r // 2, r % 2]
         for i in range(n):
-            acc = d4_base[i] * base
+            acc = 0.0
             for k in range(7):
                 j = i + k - 3
                 if 0 <= j < n:
-                    acc += bands[i, k] * data[r, j]
+                    acc += bands[i, k] * (data[r, j] - base)
             d4r[r, i] = acc
             out[r, i] = -acc
     rep_exp = -(rep_q + 2.0) / 2.0

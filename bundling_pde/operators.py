@@ -18,8 +18,10 @@ so the ghost values are accurate to :math:`O(h^6)` and the central stencil
         \frac{u_{i-2} - 4 u_{i-1} + 6 u_i - 4 u_{i+1} + u_{i+2}}{h^4}
 
 has a local error of :math:`O(h^2)` in every row, the boundary rows included. The
-resulting operator is affine, :math:`\partial_s^4 u \approx D u + b\,u_0`, with a
-banded :math:`D` (three diagonals on each side). ``tests/test_operators.py`` measures
+operator acts on the displacement from the clamped value,
+:math:`\partial_s^4 u \approx D (u - u_0)` (constants meet all four end conditions),
+with a banded :math:`D` (three diagonals on each side); working with the displacement
+also keeps round-off small near the clamped end. ``tests/test_operators.py`` measures
 its order on a manufactured solution and the order of the solution it produces.
 
 .. autosummary::
@@ -78,19 +80,20 @@ class ClampedFreeOperators:
         n (int): number of grid points
         d4 (:class:`scipy.sparse.csr_matrix`): :math:`D`, the linear part of the
             fourth difference
-        d4_base (:class:`numpy.ndarray`): :math:`b`, its response to the clamped value
         d2 (:class:`scipy.sparse.csr_matrix`): linear part of the second difference
-        d2_base (:class:`numpy.ndarray`): its response to the clamped value
         d4_bands (:class:`numpy.ndarray`): `d4` as an (n, 7) array, column k holding
             the coefficient of :math:`u_{i+k-3}` in row i (for compiled kernels)
     """
 
     n: int
     d4: sparse.csr_matrix
-    d4_base: np.ndarray
     d2: sparse.csr_matrix
-    d2_base: np.ndarray
     d4_bands: np.ndarray
+    tip_weights: np.ndarray
+
+    def tip_value(self, u: np.ndarray) -> np.ndarray:
+        """Value at the free end s = 1 of the ghost polynomial (last axis of `u`)."""
+        return u[..., -len(self.tip_weights) :] @ self.tip_weights
 
     def fourth_derivative(self, u: np.ndarray, u_end: np.ndarray | float) -> np.ndarray:
         r"""Apply :math:`\partial_s^4` to the rows of `u` clamped at `u_end`.
@@ -99,11 +102,11 @@ class ClampedFreeOperators:
             u (:class:`numpy.ndarray`): values, grid along the last axis
             u_end: clamped values at s = 0, broadcastable to ``u.shape[:-1]``
         """
-        return _apply(self.d4, u) + np.multiply.outer(u_end, self.d4_base)
+        return _apply(self.d4, u - np.expand_dims(u_end, -1))
 
     def second_derivative(self, u: np.ndarray, u_end: np.ndarray | float) -> np.ndarray:
         r"""Apply :math:`\partial_s^2` to the rows of `u` clamped at `u_end`."""
-        return _apply(self.d2, u) + np.multiply.outer(u_end, self.d2_base)
+        return _apply(self.d2, u - np.expand_dims(u_end, -1))
 
 
 def _apply(mat: sparse.csr_matrix, u: np.ndarray) -> np.ndarray:
@@ -124,14 +127,14 @@ def clamped_free_operators(n: int) -> ClampedFreeOperators:
         raise ValueError(f"grid_points must be an integer >= {2 * npts}, got {n}")
     n = int(n)
     h = 1.0 / n
-    # extension matrix: u_ext[k + 2] = (G @ u)[k] + g[k] * u_end for k = -2 .. n+1
+    # extension to the ghosts for a clamped value of zero: u_ext = ext @ u; a nonzero
+    # clamped value u_end is handled by applying the operators to u - u_end, since
+    # constants satisfy all four end conditions and are annihilated exactly
     ext = np.zeros((n + 4, n))
-    ext_end = np.zeros(n + 4)
     ext[2 : n + 2] = np.eye(n)
     idx, w = _ghost_weights(n, "clamped", npts)
     for k, row in ((1, 0), (0, 1)):  # u_{-1} -> position 1, u_{-2} -> position 0
         ext[k, idx] = w[row, 1:]
-        ext_end[k] = w[row, 0]
     idx, w = _ghost_weights(n, "free", npts)
     for k, row in ((n + 2, 0), (n + 3, 1)):
         ext[k, idx] = w[row, 1:]
@@ -148,15 +151,28 @@ def clamped_free_operators(n: int) -> ClampedFreeOperators:
             j = i + k - 3
             if 0 <= j < n:
                 bands[i, k] = d4[i, j]
-    if not np.allclose(d4[np.abs(np.subtract.outer(np.arange(n), np.arange(n))) > 3], 0):
+    if not np.allclose(
+        d4[np.abs(np.subtract.outer(np.arange(n), np.arange(n))) > 3], 0
+    ):
         raise AssertionError("fourth difference is wider than seven bands")
-    for arr in (bands, ext_end):
+    # value at s = 1 of the free-end polynomial, from the last npts unknowns
+    tip = _end_value_weights(n, npts)
+    for arr in (bands, tip):
         arr.setflags(write=False)
     return ClampedFreeOperators(
         n=n,
         d4=sparse.csr_matrix(d4),
-        d4_base=s4 @ ext_end,
         d2=sparse.csr_matrix(d2),
-        d2_base=s2 @ ext_end,
         d4_bands=bands,
+        tip_weights=tip,
     )
+
+
+def _end_value_weights(n: int, npts: int) -> np.ndarray:
+    """Weights giving u(1) from the last `npts` unknowns, with vanishing second and third derivatives at s = 1."""
+    h = 1.0 / n
+    s = (np.arange(n - npts, n) + 0.5) * h
+    k = np.arange(npts + 2)
+    cond = [np.where(k == 2, 2.0, 0.0), np.where(k == 3, 6.0, 0.0)]
+    vand = np.array(cond + [((si - 1.0) / h) ** k for si in s])
+    return np.linalg.inv(vand)[0, 2:]  # p(1) is the constant coefficient

@@ -147,7 +147,6 @@ class RingPDE(PDEBase):
         scene = self.scene
         args = (
             op.d4_bands,
-            np.asarray(op.d4_base),
             self._base[0].copy(),
             self._rotlet,
             math.log(scene.eps_a),
@@ -204,19 +203,28 @@ class RingPDE(PDEBase):
 
 @nb.njit(cache=True)
 def _ring_rate_kernel(
-    data, out, bands, d4_base, base, rotlet, ln_eps_a, ln_eps_h, beta, coupling,
-    rep_amp, rep_q,
+    data,
+    out,
+    bands,
+    base,
+    rotlet,
+    ln_eps_a,
+    ln_eps_h,
+    beta,
+    coupling,
+    rep_amp,
+    rep_q,
 ):  # pragma: no cover - compiled
     n = data.shape[1]
     rep_exp = -(rep_q + 2.0) / 2.0
     for i in range(n):
-        d4x = d4_base[i] * base[0]
-        d4y = d4_base[i] * base[1]
+        d4x = 0.0
+        d4y = 0.0
         for k in range(7):
             j = i + k - 3
             if 0 <= j < n:
-                d4x += bands[i, k] * data[0, j]
-                d4y += bands[i, k] * data[1, j]
+                d4x += bands[i, k] * (data[0, j] - base[0])
+                d4y += bands[i, k] * (data[1, j] - base[1])
         x = data[0, i]
         y = data[1, i]
         rho2 = x * x + y * y

@@ -26,6 +26,7 @@ import numpy as np
 from . import solver as _solver  # noqa: F401  (registers solver="rosenbrock")
 from .diagnostics import classify_regime, min_distance
 from .model import BundlingPDE, make_grid
+from .operators import clamped_free_operators
 from .reduced import RingPDE
 from .scene import Scene
 from .storage import run_storage
@@ -179,8 +180,9 @@ def summarize(eq, state) -> dict[str, Any]:
     """JSON-ready summary of a state: tips, energies, distance, regime, residual."""
     pos = eq.filament_positions(state)
     residual = float(np.abs(eq.evolution_rate(state, 0).data).max())
+    tips = clamped_free_operators(pos.shape[-1]).tip_value(pos)  # at s = 1
     return {
-        "tip": [[float(p[0, -1]), float(p[1, -1])] for p in pos],
+        "tip": [[float(x), float(y)] for x, y in tips],
         "bending_energy": [float(e) for e in eq.bending_energy(state)],
         "min_distance": min_distance(pos),
         "regime": classify_regime(pos, filament_radius=eq.scene.filament_radius),

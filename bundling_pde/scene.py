@@ -1,4 +1,4 @@
-"""A scene: where the filaments stand, how fast they turn, and which terms are on.
+r"""A scene: where the filaments stand, how fast they turn, and which terms are on.
 
 All lengths in the plane are in units of the base spacing :math:`h_0`, arclength in
 units of the filament length :math:`L`. Filament :math:`j` turns with the Bundling
@@ -233,7 +233,9 @@ class Scene:
             **kwargs: further :class:`Scene` arguments
         """
         if int(num_filaments) != num_filaments or num_filaments < 2:
-            raise ValueError(f"num_filaments must be an integer >= 2, got {num_filaments}")
+            raise ValueError(
+                f"num_filaments must be an integer >= 2, got {num_filaments}"
+            )
         n = int(num_filaments)
         theta = 2 * np.pi * np.arange(n) / n
         bases = np.c_[np.sin(theta) / 2, -np.cos(theta) / 2]
@@ -271,7 +273,9 @@ class Scene:
                 and len(base) == 2
                 and all(_is_number(v) for v in base)
             ):
-                raise ValueError(f"filament {k}: base must be [x, y] numbers, got {base}")
+                raise ValueError(
+                    f"filament {k}: base must be [x, y] numbers, got {base}"
+                )
             if not _is_number(fil["bu"]):
                 raise ValueError(f"filament {k}: bu must be a number, got {fil['bu']}")
             bases.append([float(v) for v in base])
@@ -296,7 +300,9 @@ class Scene:
                 raise ValueError("hydrodynamics: a table with key bending_coupling")
             if "bending_coupling" in hyd:
                 if not isinstance(hyd["bending_coupling"], bool):
-                    raise ValueError("hydrodynamics.bending_coupling must be true/false")
+                    raise ValueError(
+                        "hydrodynamics.bending_coupling must be true/false"
+                    )
                 kwargs["bending_coupling"] = hyd["bending_coupling"]
         return cls(np.array(bases), np.array(bus), **kwargs)
 
@@ -307,7 +313,9 @@ class Scene:
         try:
             text = path.read_text()
         except OSError as err:
-            raise ValueError(f"scene file {path}: cannot be read ({err.strerror})") from None
+            raise ValueError(
+                f"scene file {path}: cannot be read ({err.strerror})"
+            ) from None
         try:
             data = tomllib.loads(text)
         except tomllib.TOMLDecodeError as err:
@@ -339,9 +347,19 @@ class Scene:
         d = self.to_dict()
         lines = [f"eps_a = {d['eps_a']!r}", f"eps_h = {d['eps_h']!r}", ""]
         for fil in d["filament"]:
-            lines += ["[[filament]]", f"base = {fil['base']!r}", f"bu = {fil['bu']!r}", ""]
+            lines += [
+                "[[filament]]",
+                f"base = {fil['base']!r}",
+                f"bu = {fil['bu']!r}",
+                "",
+            ]
         rep = d["repulsion"]
-        lines += ["[repulsion]", f"q = {rep['q']!r}", f"strength = {rep['strength']!r}", ""]
+        lines += [
+            "[repulsion]",
+            f"q = {rep['q']!r}",
+            f"strength = {rep['strength']!r}",
+            "",
+        ]
         coupling = "true" if self.bending_coupling else "false"
         lines += ["[hydrodynamics]", f"bending_coupling = {coupling}", ""]
         return "\n".join(lines)

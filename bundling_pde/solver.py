@@ -66,6 +66,7 @@ class RosenbrockSolver(SolverBase):
         atol: float = 1e-6,
         dt_min: float = 1e-12,
         dt_max: float = math.inf,
+        adaptive: bool = True,
     ):
         """
         Args:
@@ -75,6 +76,8 @@ class RosenbrockSolver(SolverBase):
             atol (float): absolute tolerance of the local error
             dt_min (float): smallest step before the run is declared unstable
             dt_max (float): largest step
+            adaptive (bool): control the step by the error estimate; `False` takes
+                fixed steps of the `dt` given to ``solve`` (for order studies)
         """
         super().__init__(pde, backend=backend)
         for name, value in (("rtol", rtol), ("atol", atol)):
@@ -90,6 +93,7 @@ class RosenbrockSolver(SolverBase):
         self.atol = atol
         self.dt_min = dt_min
         self.dt_max = dt_max
+        self.adaptive = adaptive
 
     def make_stepper(self, state, dt: float | None = None):
         """Create the stepping function ``stepper(state, t_start, t_end) -> t``."""
@@ -100,10 +104,17 @@ class RosenbrockSolver(SolverBase):
         identity = sparse.identity(size, format="csc")
         info: dict[str, Any] = self.info
         info.update(
-            dt=dt, steps=0, steps_rejected=0, lu_factorizations=0, dt_adaptive=True,
-            stochastic=False, dt_statistics=OnlineStatistics(),
+            dt=dt,
+            steps=0,
+            steps_rejected=0,
+            lu_factorizations=0,
+            dt_adaptive=True,
+            stochastic=False,
+            dt_statistics=OnlineStatistics(),
         )
         post_step_hook = self._make_post_step_hook(state)
+        if not self.adaptive and not dt:
+            raise ValueError("fixed steps (adaptive=False) need a time step dt")
         current = {"dt": float(dt) if dt else 1e-6}
 
         def rate(y: np.ndarray, t: float) -> np.ndarray:
@@ -129,9 +140,12 @@ class RosenbrockSolver(SolverBase):
             post_data = info["post_step_data"]
             while t < t_end - 1e-12 * max(1.0, abs(t_end)):
                 tau = min(current["dt"], t_end - t)
-                y_new, err = step(y, t, tau)
+                with np.errstate(over="ignore", invalid="ignore", divide="ignore"):
+                    y_new, err = step(y, t, tau)
                 if not (np.isfinite(err) and np.all(np.isfinite(y_new))):
                     err = math.inf
+                elif not self.adaptive:
+                    err = min(err, 1.0)  # fixed steps: accept every finite step
                 if err <= 1:
                     t += tau
                     y = y_new
@@ -140,7 +154,7 @@ class RosenbrockSolver(SolverBase):
                     info["steps"] += 1
                     info["dt_statistics"].add(tau)
                     factor = 5.0 if err == 0 else min(5.0, 0.9 * err**-0.5)
-                    if tau == current["dt"] or factor < 1:
+                    if self.adaptive and (tau == current["dt"] or factor < 1):
                         current["dt"] = min(self.dt_max, tau * max(0.2, factor))
                 else:
                     info["steps_rejected"] += 1

@@ -131,4 +131,6 @@ class SteadyStateTracker(TrackerBase):
         self.residual = float(np.abs(self.eq.evolution_rate(field, t).data).max())
         if self.residual < self.tol:
             self.reached = True
-            raise FinishedSimulation(f"Reached steady state (residual {self.residual:.2e})")
+            raise FinishedSimulation(
+                f"Reached steady state (residual {self.residual:.2e})"
+            )

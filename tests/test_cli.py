@@ -1,0 +1,102 @@
+"""The bundling-pde command line: JSON output, clear one-line errors."""
+
+from __future__ import annotations
+
+import json
+import subprocess
+import sys
+from pathlib import Path
+
+import pytest
+
+from bundling_pde.cli import main
+from bundling_pde.storage import load_run
+
+SCENE = Path(__file__).parents[1] / "scenes" / "two_filaments.toml"
+KEYS = {"tip", "bending_energy", "min_distance", "regime", "residual", "grid_points"}
+
+
+def run_cli(capsys, *args):
+    code = main([str(a) for a in args])
+    out = capsys.readouterr()
+    return code, out.out, out.err
+
+
+def test_steady_prints_summary(capsys):
+    code, out, _ = run_cli(capsys, "steady", SCENE, "--bu", 1.0, "--grid-points", 32)
+    assert code == 0
+    data = json.loads(out)
+    assert KEYS <= set(data)
+    assert data["regime"] == "bent" and data["grid_points"] == 32
+    assert data["tip"][0][0] == pytest.approx(3 / 16, rel=0.02)  # small-Bu tip
+    assert data["tip"][1][0] == pytest.approx(-data["tip"][0][0])
+
+
+def test_run_stores_trajectory(capsys, tmp_path):
+    out_file = tmp_path / "run.h5"
+    code, out, _ = run_cli(
+        capsys,
+        "run",
+        SCENE,
+        "--t-end",
+        0.2,
+        "--grid-points",
+        32,
+        "--bu",
+        2,
+        "--out",
+        out_file,
+    )
+    assert code == 0
+    data = json.loads(out)
+    assert KEYS | {"t"} <= set(data) and data["t"] == pytest.approx(0.2)
+    stored = load_run(out_file)
+    assert stored.times[-1] == pytest.approx(0.2)
+    assert stored.positions.shape[1:3] == (2, 2)  # both filaments, expanded
+    assert stored.bending_energy[-1][0] == pytest.approx(data["bending_energy"][0])
+
+
+@pytest.mark.parametrize(
+    ("text", "word"),
+    [
+        ("eps_a = 0.2\neps_h = 0.1\n[[filament]]\nbase = [0, 0]\nbu = 1\n", "eps_a"),
+        (
+            "[[filament]]\nbase = [0, 0]\nbu = 1\n[[filament]]\nbase = [0, 0]\nbu = 1\n",
+            "coincide",
+        ),
+        ("[[filament]]\nbase = [0, 0]\n", "bu"),
+        (
+            "[[filament]]\nbase = [0, 0]\nbu = 1\n[[filament]]\nbase = [0, 0.005]\nbu = 1\n",
+            "radii",
+        ),
+    ],
+)
+def test_bad_scene_file_one_line_exit_2(tmp_path, text, word):
+    path = tmp_path / "bad.toml"
+    path.write_text(text)
+    proc = subprocess.run(
+        [sys.executable, "-m", "bundling_pde.cli", "steady", str(path)],
+        capture_output=True,
+        text=True,
+        timeout=120,
+    )
+    assert proc.returncode == 2
+    lines = proc.stderr.strip().splitlines()
+    assert len(lines) == 1 and word in lines[0]
+    assert "Traceback" not in proc.stderr and proc.stdout == ""
+
+
+@pytest.mark.parametrize(
+    "args",
+    [
+        ["steady", SCENE, "--grid-points", "3"],
+        ["steady", SCENE, "--bu", "nan"],
+        ["run", SCENE],
+        ["run", SCENE, "--t-end", "-1"],
+        ["fly", SCENE],
+    ],
+)
+def test_bad_options(capsys, args):
+    code, out, err = run_cli(capsys, *args)
+    assert code == 2 and out == ""
+    assert len(err.strip().splitlines()) == 1

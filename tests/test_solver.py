@@ -1,0 +1,140 @@
+"""The Rosenbrock solver on problems with known solutions."""
+
+from __future__ import annotations
+
+import numpy as np
+import pde
+import pytest
+from conftest import slope
+from scipy import sparse
+from scipy.linalg import expm
+
+import bundling_pde.solver  # noqa: F401  (registers "rosenbrock")
+from bundling_pde.operators import clamped_free_operators
+from bundling_pde.run import make_pde
+from bundling_pde.scene import Scene
+from bundling_pde.solver import SolverInstability
+
+
+class BeamPDE(pde.PDEBase):
+    """du/dt = -d4 u + f: a linear clamped-free beam with a known solution."""
+
+    def __init__(self, n):
+        super().__init__()
+        self.op = clamped_free_operators(n)
+        self.force = np.ones(n)
+
+    def evolution_rate(self, state, t=0):
+        rate = state.copy()
+        rate.data[:] = -(self.op.d4 @ state.data) + self.force
+        return rate
+
+    def jacobian(self, state_data, t=0):
+        return -self.op.d4
+
+    def exact(self, u0, t):
+        a = -self.op.d4.toarray()
+        ss = np.linalg.solve(a, -self.force)
+        return ss + expm(a * t) @ (u0 - ss)
+
+
+def solve_beam(n, t_end, **kwargs):
+    eq = BeamPDE(n)
+    grid = pde.CartesianGrid([[0, 1]], n)
+    # steady state plus the three slowest modes: smooth in time, no stiff transient
+    a = -eq.op.d4.toarray()
+    vals, vecs = np.linalg.eig(a)
+    slow = vecs[:, np.argsort(-vals.real)[:3]].real
+    u0 = np.linalg.solve(a, -eq.force) + slow @ np.array([1.0, 0.5, 0.25])
+    state = pde.ScalarField(grid, u0)
+    res, info = eq.solve(
+        state,
+        t_end,
+        solver="rosenbrock",
+        tracker=None,
+        backend="numpy",
+        ret_info=True,
+        **kwargs,
+    )
+    return np.abs(res.data - eq.exact(u0, t_end)).max(), info["solver"]
+
+
+def test_fixed_step_second_order_in_time():
+    dts = [0.004, 0.002, 0.001, 0.0005]
+    errors = [solve_beam(32, 0.2, dt=dt, adaptive=False)[0] for dt in dts]
+    assert 1.8 < slope(dts, errors) < 2.3
+
+
+def test_stable_far_above_explicit_limit():
+    """dt = 0.05 is 5e4 times the explicit limit ~ h^4/80 at n = 64: still accurate."""
+    n = 64
+    err, info = solve_beam(n, 2.0, dt=0.05, adaptive=False)
+    assert 0.05 > 1e4 * (1 / n) ** 4
+    assert err < 1e-3
+
+
+def test_adaptive_error_follows_tolerance():
+    errs = [solve_beam(32, 0.5, dt=1e-6, rtol=tol, atol=tol)[0] for tol in (1e-3, 1e-6)]
+    assert errs[1] < errs[0] / 30
+    err, info = solve_beam(32, 0.5, dt=1e-6, rtol=1e-6, atol=1e-6)
+    assert info["dt_statistics"]["max"] > 1e3 * (1 / 32) ** 4
+
+
+def test_scipy_solver_with_analytic_jacobian_agrees():
+    """py-pde's ScipySolver (BDF) with our sparse Jacobian gives the same state."""
+    eq = make_pde(Scene.two_filaments(2.0))
+    state = eq.get_initial_state(32)
+    ours = eq.solve(
+        state,
+        0.3,
+        dt=1e-6,
+        solver="rosenbrock",
+        tracker=None,
+        backend="numpy",
+        rtol=1e-7,
+        atol=1e-9,
+    )
+    ref = eq.solve(
+        state,
+        0.3,
+        solver="scipy",
+        method="BDF",
+        tracker=None,
+        backend="numpy",
+        jac=eq.make_scipy_jacobian(state),
+        rtol=1e-8,
+        atol=1e-10,
+    )
+    np.testing.assert_allclose(ours.data, ref.data, atol=1e-6)
+
+
+def test_unstable_run_stops_with_message():
+    class Blowup(BeamPDE):
+        def evolution_rate(self, state, t=0):
+            rate = state.copy()
+            rate.data[:] = state.data**3 * 1e3
+            return rate
+
+        def jacobian(self, state_data, t=0):
+            return sparse.csr_matrix(np.diag(3e3 * state_data**2))
+
+    eq = Blowup(16)
+    state = pde.ScalarField(pde.CartesianGrid([[0, 1]], 16), 1.0)
+    with pytest.raises(SolverInstability, match="dt_min"):
+        eq.solve(
+            state,
+            1.0,
+            dt=1e-3,
+            solver="rosenbrock",
+            tracker=None,
+            backend="numpy",
+            dt_min=1e-9,
+        )
+
+
+def test_solver_rejects_bad_options():
+    eq = BeamPDE(16)
+    with pytest.raises(ValueError, match="rtol"):
+        bundling_pde.solver.RosenbrockSolver(eq, rtol=-1)
+    with pytest.raises(TypeError, match="jacobian"):
+        bundling_pde.solver.RosenbrockSolver(pde.DiffusionPDE())
