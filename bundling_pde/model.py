@@ -33,6 +33,7 @@ from pde import CartesianGrid, FieldCollection, PDEBase, ScalarField
 from scipy import sparse
 
 from . import interactions as ia
+from .assembly import PatternAssembler
 from .operators import clamped_free_operators
 from .scene import Scene
 
@@ -118,10 +119,11 @@ class BundlingPDE(PDEBase):
         """Evaluate the right-hand side with numpy."""
         self._check_state(state)
         rate = state.copy(label="evolution rate")
-        rate.data[:] = self._rate_numpy(np.asarray(state.data), t)
+        rate.data[:] = self.rate_array(np.asarray(state.data), t)
         return rate
 
-    def _rate_numpy(self, data: np.ndarray, t: float) -> np.ndarray:
+    def rate_array(self, data: np.ndarray, t: float = 0) -> np.ndarray:
+        """The numpy right-hand side on a raw state array (shape of ``state.data``)."""
         scene = self.scene
         n = data.shape[-1]
         op = clamped_free_operators(n)
@@ -179,7 +181,7 @@ class BundlingPDE(PDEBase):
         )
 
     # -- Jacobian --------------------------------------------------------------------
-    def jacobian(self, state_data: np.ndarray, t: float = 0) -> sparse.csr_matrix:
+    def jacobian(self, state_data: np.ndarray, t: float = 0) -> sparse.csc_matrix:
         r"""Sparse Jacobian :math:`\partial \dot{\mathbf{r}} / \partial \mathbf{r}` of
         the flattened state (the ordering of ``state.data.ravel()``)."""
         scene = self.scene
@@ -229,11 +231,12 @@ class BundlingPDE(PDEBase):
             add_point(a, b, -ka)
             add_point(b, a, kb)
             add_point(b, b, -kb)
-        size = 2 * nf * n
-        return sparse.csr_matrix(
-            (np.concatenate(vals), (np.concatenate(rows), np.concatenate(cols))),
-            shape=(size, size),
-        )
+        key = ("jacobian", n)
+        if key not in self._cache:  # the pattern depends only on n and the scene
+            self._cache[key] = PatternAssembler(
+                np.concatenate(rows), np.concatenate(cols), (2 * nf * n, 2 * nf * n)
+            )
+        return self._cache[key].assemble(np.concatenate(vals))
 
     def make_scipy_jacobian(self, state: FieldCollection) -> Callable:
         """The Jacobian in SciPy's ``jac(t, y)`` convention, for py-pde's ScipySolver.

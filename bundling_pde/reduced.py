@@ -38,6 +38,7 @@ from pde import CartesianGrid, FieldCollection, PDEBase, ScalarField
 from scipy import sparse
 
 from . import interactions as ia
+from .assembly import PatternAssembler
 from .model import bending_energy, make_grid
 from .operators import clamped_free_operators
 from .scene import Scene
@@ -122,7 +123,8 @@ class RingPDE(PDEBase):
         coeff = 1 + (self.beta - math.log(scene.eps_h) - 0.5 * np.log(rho2)) / ln_a
         return coeff, -0.5 / (rho2 * ln_a)
 
-    def _rate_numpy(self, data: np.ndarray, t: float) -> np.ndarray:
+    def rate_array(self, data: np.ndarray, t: float = 0) -> np.ndarray:
+        """The numpy right-hand side on a raw state array (shape of ``state.data``)."""
         r = data.reshape(2, -1)
         op = clamped_free_operators(r.shape[-1])
         d4r = op.fourth_derivative(r, self._base[0])
@@ -136,7 +138,7 @@ class RingPDE(PDEBase):
     def evolution_rate(self, state: FieldCollection, t: float = 0) -> FieldCollection:
         """Evaluate the right-hand side with numpy."""
         rate = state.copy(label="evolution rate")
-        rate.data[:] = self._rate_numpy(np.asarray(state.data), t)
+        rate.data[:] = self.rate_array(np.asarray(state.data), t)
         return rate
 
     def make_evolution_rate(self, state: FieldCollection, backend) -> Callable:
@@ -165,7 +167,7 @@ class RingPDE(PDEBase):
 
         return evolution_rate
 
-    def jacobian(self, state_data: np.ndarray, t: float = 0) -> sparse.csr_matrix:
+    def jacobian(self, state_data: np.ndarray, t: float = 0) -> sparse.csc_matrix:
         """Sparse Jacobian of the flattened state (x1 then y1)."""
         r = np.asarray(state_data).reshape(2, -1)
         n = r.shape[-1]
@@ -178,13 +180,24 @@ class RingPDE(PDEBase):
             point = point + ia.repulsion_derivative(r, rho2, self._rep_amp, self._rep_q)
         # -d(coeff)/dr * d4r: coefficient depends on rho2, d(rho2)/dr = 2 r
         point = point - d4r[:, None, :] * (2 * dcoeff * r)[None, :, :]
-        bend = -sparse.diags(np.broadcast_to(coeff, (n,))) @ op.d4
-        blocks = [[None, None], [None, None]]
+        d4 = op.d4.tocoo()
+        coeff = np.broadcast_to(coeff, (n,))
+        grid_idx = np.arange(n)
+        rows, cols, vals = [], [], []
         for c1 in range(2):
+            rows.append(c1 * n + d4.row)
+            cols.append(c1 * n + d4.col)
+            vals.append(-coeff[d4.row] * d4.data)
             for c2 in range(2):
-                block = sparse.diags(point[c1, c2])
-                blocks[c1][c2] = block + bend if c1 == c2 else block
-        return sparse.csr_matrix(sparse.block_array(blocks))
+                rows.append(c1 * n + grid_idx)
+                cols.append(c2 * n + grid_idx)
+                vals.append(point[c1, c2])
+        key = ("jacobian", n)
+        if key not in self._cache:  # the pattern depends only on n
+            self._cache[key] = PatternAssembler(
+                np.concatenate(rows), np.concatenate(cols), (2 * n, 2 * n)
+            )
+        return self._cache[key].assemble(np.concatenate(vals))
 
     def make_scipy_jacobian(self, state: FieldCollection) -> Callable:
         """The Jacobian in SciPy's ``jac(t, y)`` convention."""

@@ -40,6 +40,41 @@ from scipy.sparse.linalg import splu
 GAMMA = 1 + 1 / math.sqrt(2)
 """float: the ROS2 parameter, which makes the method L-stable"""
 
+ROS34PW2 = {
+    "gamma": 4.3586652150845900e-01,
+    "a": [
+        [],
+        [8.7173304301691801e-01],
+        [8.4457060015369423e-01, -1.1299064236484185e-01],
+        [0.0, 0.0, 1.0],
+    ],
+    "g": [
+        [],
+        [-8.7173304301691801e-01],
+        [-9.0338057013044082e-01, 5.4180672388095326e-02],
+        [2.4212380706095346e-01, -1.2232505839045147e00, 5.4526025533510214e-01],
+    ],
+    "b": [
+        2.4212380706095346e-01,
+        -1.2232505839045147e00,
+        1.5452602553351020e00,
+        4.3586652150845900e-01,
+    ],
+    "b_embedded": [
+        3.7810903145819369e-01,
+        -9.6042292212423178e-02,
+        0.5,
+        2.1793326075422950e-01,
+    ],
+}
+r"""dict: ROS34PW2 (Rang & Angermann, BIT 45, 2005): a Rosenbrock-W method of order
+three with an embedded method of order two, four stages, L-stable and stiffly
+accurate. Stage i solves :math:`(I - \gamma\tau J) k_i = \tau f(y + \sum_j a_{ij}
+k_j) + \tau J \sum_j g_{ij} k_j`; :math:`y_{n+1} = y_n + \sum_i b_i k_i`."""
+
+SCHEMES = {"ros2": 2, "ros34pw2": 3}
+"""dict: available schemes and their orders"""
+
 
 class SolverInstability(RuntimeError):
     """The integration could not continue: step size collapse or non-finite state."""
@@ -49,7 +84,8 @@ class RosenbrockSolver(SolverBase):
     """Adaptive Rosenbrock-W solver (ROS2) using the PDE's sparse Jacobian.
 
     The PDE must provide ``jacobian(state_data, t)`` returning a sparse matrix of the
-    flattened state. A step whose stages are not finite is rejected and retried with a
+    flattened state. On the numpy backend a PDE may also offer ``rate_array(state_data,
+    t)``, its rate on raw arrays, which spares py-pde's wrapping of fields. A step whose stages are not finite is rejected and retried with a
     smaller step; when the step falls below `dt_min` the run stops with
     :class:`SolverInstability`, naming the time and, if the PDE offers
     ``describe_instability``, where the state went wrong.
@@ -67,6 +103,7 @@ class RosenbrockSolver(SolverBase):
         dt_min: float = 1e-12,
         dt_max: float = math.inf,
         adaptive: bool = True,
+        scheme: str = "ros34pw2",
     ):
         """
         Args:
@@ -78,6 +115,7 @@ class RosenbrockSolver(SolverBase):
             dt_max (float): largest step
             adaptive (bool): control the step by the error estimate; `False` takes
                 fixed steps of the `dt` given to ``solve`` (for order studies)
+            scheme (str): ``"ros34pw2"`` (third order, default) or ``"ros2"``
         """
         super().__init__(pde, backend=backend)
         for name, value in (("rtol", rtol), ("atol", atol)):
@@ -94,12 +132,20 @@ class RosenbrockSolver(SolverBase):
         self.dt_min = dt_min
         self.dt_max = dt_max
         self.adaptive = adaptive
+        if scheme not in SCHEMES:
+            raise ValueError(f"scheme must be one of {sorted(SCHEMES)}, got {scheme!r}")
+        self.scheme = scheme
+        self.order = SCHEMES[scheme]
 
     def make_stepper(self, state, dt: float | None = None):
         """Create the stepping function ``stepper(state, t_start, t_end) -> t``."""
         self._select_backend(state)
-        rhs = self.backend.make_pde_rhs(self.pde, state)
         shape = state.data.shape
+        rate_array = getattr(self.pde, "rate_array", None)
+        if self.backend.name == "numpy" and rate_array is not None:
+            rhs = rate_array  # the PDE's numpy rate on raw arrays: no field wrapping
+        else:
+            rhs = self.backend.make_pde_rhs(self.pde, state)
         size = int(np.prod(shape))
         identity = sparse.identity(size, format="csc")
         info: dict[str, Any] = self.info
@@ -120,19 +166,44 @@ class RosenbrockSolver(SolverBase):
         def rate(y: np.ndarray, t: float) -> np.ndarray:
             return np.asarray(rhs(y.reshape(shape), t), dtype=float).reshape(-1)
 
-        def step(y: np.ndarray, t: float, tau: float):
+        def factorize(y: np.ndarray, t: float, tau: float, gamma: float):
             jac = sparse.csc_matrix(self.pde.jacobian(y.reshape(shape), t))
-            lu = splu(sparse.csc_matrix(identity - (GAMMA * tau) * jac))
             info["lu_factorizations"] += 1
-            f0 = rate(y, t)
-            k1 = lu.solve(f0)
-            f1 = rate(y + tau * k1, t + tau)
-            k2 = lu.solve(f1 - 2 * k1)
-            y_new = y + tau * (1.5 * k1 + 0.5 * k2)
-            err = 0.5 * tau * (k1 + k2)
+            return jac, splu(sparse.csc_matrix(identity - (gamma * tau) * jac))
+
+        def error_norm(err, y, y_new):
             scale = self.atol + self.rtol * np.maximum(np.abs(y), np.abs(y_new))
-            err_norm = float(np.sqrt(np.mean((err / scale) ** 2)))
-            return y_new, err_norm
+            return float(np.sqrt(np.mean((err / scale) ** 2)))
+
+        def step_ros2(y: np.ndarray, t: float, tau: float):
+            _, lu = factorize(y, t, tau, GAMMA)
+            k1 = lu.solve(rate(y, t))
+            k2 = lu.solve(rate(y + tau * k1, t + tau) - 2 * k1)
+            y_new = y + tau * (1.5 * k1 + 0.5 * k2)
+            return y_new, error_norm(0.5 * tau * (k1 + k2), y, y_new)
+
+        def step_ros34pw2(y: np.ndarray, t: float, tau: float):
+            tab = ROS34PW2
+            jac, lu = factorize(y, t, tau, tab["gamma"])
+            ks: list[np.ndarray] = []
+            for a_row, g_row in zip(tab["a"], tab["g"], strict=True):
+                arg = y + sum((a * k for a, k in zip(a_row, ks, strict=False)), 0.0)
+                c = sum(a_row)
+                rhs = tau * rate(arg, t + c * tau)
+                if ks:
+                    rhs += tau * (
+                        jac @ sum(g * k for g, k in zip(g_row, ks, strict=True))
+                    )
+                ks.append(lu.solve(rhs))
+            y_new = y + sum(b * k for b, k in zip(tab["b"], ks, strict=True))
+            err = sum(
+                (b - e) * k
+                for b, e, k in zip(tab["b"], tab["b_embedded"], ks, strict=True)
+            )
+            return y_new, error_norm(err, y, y_new)
+
+        step = step_ros2 if self.scheme == "ros2" else step_ros34pw2
+        exponent = -1.0 / self.order  # error estimate is O(tau^order)
 
         def stepper(field, t_start: float, t_end: float) -> float:
             y = np.array(field.data, dtype=float).reshape(-1)
@@ -153,12 +224,14 @@ class RosenbrockSolver(SolverBase):
                     y = np.asarray(data, dtype=float).reshape(-1)
                     info["steps"] += 1
                     info["dt_statistics"].add(tau)
-                    factor = 5.0 if err == 0 else min(5.0, 0.9 * err**-0.5)
+                    factor = 5.0 if err == 0 else min(5.0, 0.9 * err**exponent)
                     if self.adaptive and (tau == current["dt"] or factor < 1):
                         current["dt"] = min(self.dt_max, tau * max(0.2, factor))
                 else:
                     info["steps_rejected"] += 1
-                    factor = 0.2 if not np.isfinite(err) else max(0.2, 0.9 * err**-0.5)
+                    factor = (
+                        0.2 if not np.isfinite(err) else max(0.2, 0.9 * err**exponent)
+                    )
                     current["dt"] = tau * factor
                     if current["dt"] < self.dt_min:
                         field.data[:] = y.reshape(shape)

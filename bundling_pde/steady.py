@@ -61,7 +61,7 @@ def newton_steady_state(
     target = max(tol, 4 * floor)
 
     def residual(v):
-        return eq._rate_numpy(v.reshape(shape), 0.0).reshape(-1)
+        return eq.rate_array(v.reshape(shape), 0.0).reshape(-1)
 
     f = residual(y)
     res = float(np.abs(f).max())

@@ -28,8 +28,8 @@ def fd_jacobian(eq, state, eps=1e-7):
         yp, ym = y.copy(), y.copy()
         yp[k] += eps
         ym[k] -= eps
-        fp = eq._rate_numpy(yp.reshape(state.data.shape), 0)
-        fm = eq._rate_numpy(ym.reshape(state.data.shape), 0)
+        fp = eq.rate_array(yp.reshape(state.data.shape), 0)
+        fm = eq.rate_array(ym.reshape(state.data.shape), 0)
         jac[:, k] = (fp - fm).ravel() / (2 * eps)
     return jac
 

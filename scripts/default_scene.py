@@ -1,0 +1,46 @@
+"""Default scene: two filaments at Bu = 30 from straight to their steady crossing.
+
+Writes ``output/default_scene.h5`` (py-pde storage with the scene) and
+``output/default_scene.png`` (shapes in 3D at four times, and E_b(t)).
+
+Run: ``make demo`` (or ``python scripts/default_scene.py``).
+"""
+
+from __future__ import annotations
+
+import json
+import sys
+from pathlib import Path
+
+import matplotlib.pyplot as plt
+import numpy as np
+
+from bundling_pde.plotting import plot_bending_energy, plot_shapes_3d, save_figure
+from bundling_pde.run import steady_state
+from bundling_pde.scene import Scene
+from bundling_pde.storage import load_run
+
+OUT = Path(__file__).parents[1] / "output"
+
+
+def main(out: Path = OUT, grid_points: int = 128) -> dict:
+    """Solve the default scene, store it, draw it; return its JSON summary."""
+    scene = Scene.two_filaments(30.0)
+    run = steady_state(scene, grid_points=grid_points, interval=0.01,
+                       storage_path=out / "default_scene.h5")
+    stored = load_run(out / "default_scene.h5")
+    fig = plt.figure(figsize=(12, 3.5))
+    picks = np.unique(np.searchsorted(stored.times, [0.01, 0.03, 0.06, stored.times[-1]]))
+    for k, i in enumerate(picks):
+        ax = fig.add_subplot(1, len(picks) + 1, k + 1, projection="3d")
+        plot_shapes_3d(stored.positions[i], ax, title=f"t = {stored.times[i]:.3g}")
+    ax = fig.add_subplot(1, len(picks) + 1, len(picks) + 1)
+    plot_bending_energy(stored.times, stored.bending_energy, ax)
+    ax.legend(fontsize=7)
+    save_figure(fig, out / "default_scene.png")
+    return run.summary()
+
+
+if __name__ == "__main__":
+    json.dump(main(), sys.stdout, indent=1)
+    print()
