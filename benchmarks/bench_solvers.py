@@ -49,12 +49,19 @@ def budgeted(eq, budget):
     return eq
 
 
-
 def route_ours(scene, n, t_end, budget):
     eq = make_pde(scene)
     state = eq.get_initial_state(n)
-    out = eq.solve(state, t_end, dt=1e-6, solver="rosenbrock", tracker=None,
-                   backend=BACKEND, rtol=1e-4, atol=1e-6)
+    out = eq.solve(
+        state,
+        t_end,
+        dt=1e-6,
+        solver="rosenbrock",
+        tracker=None,
+        backend=BACKEND,
+        rtol=1e-4,
+        atol=1e-6,
+    )
     return eq, out.data, t_end
 
 
@@ -62,8 +69,16 @@ def route_pypde_scipy(scene, n, t_end, budget):
     eq = budgeted(make_pde(scene), budget)
     state = eq.get_initial_state(n)
     try:
-        out = eq.solve(state, t_end, solver="scipy", method="BDF", tracker=None,
-                       backend="numpy", rtol=1e-6, atol=1e-8)
+        out = eq.solve(
+            state,
+            t_end,
+            solver="scipy",
+            method="BDF",
+            tracker=None,
+            backend="numpy",
+            rtol=1e-6,
+            atol=1e-8,
+        )
     except OutOfBudget:
         return eq, None, eq.reached
     return eq, out.data, t_end
@@ -75,9 +90,16 @@ def route_scipy_jac(scene, n, t_end, budget, method="BDF"):
     shape = state.data.shape
     jac = eq.make_scipy_jacobian(state)
     try:
-        sol = solve_ivp(lambda t, y: eq.rate_array(y.reshape(shape), t).ravel(),
-                        (0, t_end), state.data.ravel(), method=method, jac=jac,
-                        rtol=1e-6, atol=1e-8, t_eval=[t_end])
+        sol = solve_ivp(
+            lambda t, y: eq.rate_array(y.reshape(shape), t).ravel(),
+            (0, t_end),
+            state.data.ravel(),
+            method=method,
+            jac=jac,
+            rtol=1e-6,
+            atol=1e-8,
+            t_eval=[t_end],
+        )
     except OutOfBudget:
         return eq, None, eq.reached
     return eq, sol.y[:, -1].reshape(shape), t_end
@@ -107,8 +129,10 @@ def main(bus, n, budget):
             eq, data, reached = route(scene, n, t_end, budget)
             wall = time.perf_counter() - start
             if data is None:
-                print(f"  {name:40s} out of budget after {wall:6.1f} s at t = "
-                      f"{reached:.4g} of {t_end}")
+                print(
+                    f"  {name:40s} out of budget after {wall:6.1f} s at t = "
+                    f"{reached:.4g} of {t_end}"
+                )
                 continue
             state = eq.get_initial_state(n)
             state.data[:] = data
@@ -117,10 +141,12 @@ def main(bus, n, budget):
                 ref = pos  # ours runs first: it is the reference at large Bu
             op = clamped_free_operators(n)
             err = np.abs(op.tip_value(pos) - op.tip_value(ref)).max()
-            regime = classify_regime(pos, filament_radius=scene.filament_radius)
+            regime = classify_regime(pos)
             times[name] = wall
-            print(f"  {name:40s} {wall:7.2f} s  tip error {err:.1e}  regime {regime}"
-                  f"  d_min {min_distance(pos):.4f}")
+            print(
+                f"  {name:40s} {wall:7.2f} s  tip error {err:.1e}  regime {regime}"
+                f"  d_min {min_distance(pos):.4f}"
+            )
         ours = times.get("ours (rosenbrock)")
         for name, wall in times.items():
             if ours and name != "ours (rosenbrock)":

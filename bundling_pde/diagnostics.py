@@ -5,21 +5,21 @@ All functions take filament positions as an array of shape (N, 2, n) (units of
 ``pde.filament_positions(state)``.
 
 Regimes of the paper (Sec. Bundling of two filaments), decided per pair of filaments
-from the in-plane separation :math:`\boldsymbol\Delta(s) = \mathbf{r}_i - \mathbf{r}_j`:
+by how far the in-plane separation :math:`\boldsymbol\Delta(s) = \mathbf{r}_i -
+\mathbf{r}_j` turns from base to tip (the winding angle :math:`\Phi`):
 
-- **bent** (weakly bent): the pair never comes within `contact_distance`;
-- **crossing**: the pair comes within `contact_distance` (touches) but the contact is
-  a point: it extends over less than `bundle_length` of arclength;
-- **bundled**: the pair stays within `contact_distance` over at least `bundle_length`
-  of arclength (helical wrapping after the crossing).
+- **bent** (weakly bent): :math:`|\Phi| < 3\pi/4`; the pair bends towards each other
+  but does not pass around (measured: :math:`0.32\pi` at Bu = 2, the end of the
+  weakly bent branch);
+- **crossing**: :math:`3\pi/4 \le |\Phi| < 3\pi`; the separation passes through
+  contact once and the filaments swap sides (measured: 1.16 to 1.35 :math:`\pi`);
+- **bundled**: :math:`|\Phi| \ge 3\pi`; helical wrapping after the crossing
+  (measured: 4.5 to 27 :math:`\pi`, depending on the repulsion).
 
-The default `contact_distance` is ten filament radii, :math:`10\,\epsilon_a/
-\epsilon_h` (0.1 h0 at the paper's values), far below the separations of weakly bent
-states (above 0.7 h0 up to the crossing instability) and far above the repulsion-held
-contact distance (about three radii); `bundle_length` = 0.2. A scene's regime is the
-most advanced regime over its pairs. The winding angle of :math:`\boldsymbol\Delta`
-between the ends is reported as well: about :math:`\pi` for a crossing, growing with
-each helical turn of a bundle.
+The winding is used rather than a contact distance or length: a crossing held apart
+by a strong repulsion at small Bu sits at 0.1 h0 (ten radii), and a bundle held wide
+can stay above any fixed contact distance along most of its length. A scene's regime
+is the most advanced over its pairs.
 
 .. autosummary::
    :nosignatures:
@@ -65,25 +65,23 @@ def winding_angle(positions: np.ndarray, i: int = 0, j: int = 1) -> float:
 def classify_regime(
     positions: np.ndarray,
     *,
-    filament_radius: float = 0.01,
-    contact_distance: float | None = None,
-    bundle_length: float = 0.2,
+    crossing_winding: float = 0.75 * np.pi,
+    bundle_winding: float = 3 * np.pi,
 ) -> str:
     """Classify a state as ``"bent"``, ``"crossing"`` or ``"bundled"``.
 
     Args:
         positions (:class:`numpy.ndarray`): positions of shape (N, 2, n)
-        filament_radius (float): :math:`\\epsilon_a/\\epsilon_h`, units of h0
-        contact_distance (float): separation counted as contact (default: ten radii)
-        bundle_length (float): arclength in contact that makes a bundle
+        crossing_winding (float): winding (radians) from which a pair has crossed
+        bundle_winding (float): winding (radians) from which a pair is bundled
     """
-    if contact_distance is None:
-        contact_distance = 10 * filament_radius
     regime = 0
-    for d in pair_distances(positions).values():
-        in_contact = d < contact_distance
-        if not in_contact.any():
-            continue
-        length = in_contact.mean()  # arclength fraction of [0, 1]
-        regime = max(regime, 2 if length >= bundle_length else 1)
+    nf = positions.shape[0]
+    for i in range(nf):
+        for j in range(i + 1, nf):
+            wind = abs(winding_angle(positions, i, j))
+            if wind >= bundle_winding:
+                regime = 2
+            elif wind >= crossing_winding:
+                regime = max(regime, 1)
     return REGIMES[regime]

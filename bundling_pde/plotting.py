@@ -56,8 +56,13 @@ def plot_bending_energy(times, energies, ax=None, *, label: str | None = None):
     energies = np.asarray(energies)
     for k in range(energies.shape[1]):
         name = f"{label}, filament {k + 1}" if label else f"filament {k + 1}"
-        ax.plot(times, energies[:, k], color=COLORS[k % len(COLORS)], label=name,
-                ls="-" if k == 0 else "--")
+        ax.plot(
+            times,
+            energies[:, k],
+            color=COLORS[k % len(COLORS)],
+            label=name,
+            ls="-" if k == 0 else "--",
+        )
     ax.set_xlabel("t / T_b")
     ax.set_ylabel(r"$\bar E_b$")
     return ax

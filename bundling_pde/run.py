@@ -24,7 +24,7 @@ from typing import Any
 import numpy as np
 
 from . import solver as _solver  # noqa: F401  (registers solver="rosenbrock")
-from .diagnostics import classify_regime, min_distance
+from .diagnostics import classify_regime, min_distance, winding_angle
 from .model import BundlingPDE, make_grid
 from .operators import clamped_free_operators
 from .reduced import RingPDE
@@ -177,7 +177,13 @@ def steady_state(
 
 
 def summarize(eq, state) -> dict[str, Any]:
-    """JSON-ready summary of a state: tips, energies, distance, regime, residual."""
+    """JSON-ready summary of a state.
+
+    Keys: ``tip`` ([x, y] at s = 1 per filament, units of h0), ``bending_energy`` (per
+    filament), ``min_distance`` (units of h0), ``regime``, ``winding`` (turn of each
+    pair's separation from base to tip, in units of pi), ``residual`` (max |dr/dt|),
+    ``grid_points``.
+    """
     pos = eq.filament_positions(state)
     residual = float(np.abs(eq.evolution_rate(state, 0).data).max())
     tips = clamped_free_operators(pos.shape[-1]).tip_value(pos)  # at s = 1
@@ -185,7 +191,12 @@ def summarize(eq, state) -> dict[str, Any]:
         "tip": [[float(x), float(y)] for x, y in tips],
         "bending_energy": [float(e) for e in eq.bending_energy(state)],
         "min_distance": min_distance(pos),
-        "regime": classify_regime(pos, filament_radius=eq.scene.filament_radius),
+        "regime": classify_regime(pos),
+        "winding": [
+            winding_angle(pos, i, j) / np.pi
+            for i in range(len(pos))
+            for j in range(i + 1, len(pos))
+        ],
         "residual": residual,
         "grid_points": int(pos.shape[-1]),
     }

@@ -23,7 +23,7 @@ signed: a negative value is counter-rotation. The scene file is TOML::
 
     [repulsion]          # optional; `strength = 0` switches it off
     q = 4
-    strength = 100.0
+    strength = 3000.0
 
     [hydrodynamics]      # optional
     bending_coupling = true
@@ -68,9 +68,14 @@ class Repulsion:
         \mathbf{f}_{ij} = -k \frac{\partial V}{\partial \mathbf{r}_i}
             = k \, \frac{q V(d)}{d^2} (\mathbf{r}_i - \mathbf{r}_j),
 
-    with strength :math:`k`. The paper does not give its prefactor; :math:`k = 100`
-    keeps the minimum distance at about three filament radii in the crossing
-    states, as in the paper (measured by ``benchmarks/bench_solvers.py``, see README).
+    with strength :math:`k`. The paper does not give its prefactor. The default
+    :math:`k = 3000` keeps the filaments apart as the paper reports (never closer
+    than three radii): at n = 128 the Bu = 60 bundle holds d_min = 3.6 radii and
+    the Bu = 30 crossing about 7 radii. The repulsion sets the radius of the bundle,
+    so a weaker one (k = 100) squeezes it to about 1.3 radii, where the bending
+    coefficient :math:`1 - \ln(\epsilon_h d)/\ln\epsilon_a` nearly vanishes and the
+    wrapping (about 13 turns) is no longer resolved on 128 points (measured,
+    README "Repulsion").
 
     Args:
         q (float): exponent of the potential (the paper: 4; it also tried 6)
@@ -78,7 +83,7 @@ class Repulsion:
     """
 
     q: float = 4.0
-    strength: float = 100.0
+    strength: float = 3000.0
 
     def __post_init__(self):
         _check_finite("repulsion.q", self.q)

@@ -26,11 +26,17 @@ OUT = Path(__file__).parents[1] / "output"
 def main(out: Path = OUT, grid_points: int = 128) -> dict:
     """Solve the default scene, store it, draw it; return its JSON summary."""
     scene = Scene.two_filaments(30.0)
-    run = steady_state(scene, grid_points=grid_points, interval=0.01,
-                       storage_path=out / "default_scene.h5")
+    run = steady_state(
+        scene,
+        grid_points=grid_points,
+        interval=0.01,
+        storage_path=out / "default_scene.h5",
+    )
     stored = load_run(out / "default_scene.h5")
     fig = plt.figure(figsize=(12, 3.5))
-    picks = np.unique(np.searchsorted(stored.times, [0.01, 0.03, 0.06, stored.times[-1]]))
+    picks = np.unique(
+        np.searchsorted(stored.times, [0.01, 0.03, 0.06, stored.times[-1]])
+    )
     for k, i in enumerate(picks):
         ax = fig.add_subplot(1, len(picks) + 1, k + 1, projection="3d")
         plot_shapes_3d(stored.positions[i], ax, title=f"t = {stored.times[i]:.3g}")

@@ -56,16 +56,19 @@ def test_weakly_bent_branch_ends_near_paper_threshold():
         newton(2.3, 64)
 
 
-@pytest.mark.parametrize(("bu", "regime"), [(2.0, "bent"), (30.0, "crossing")])
+@pytest.mark.parametrize(
+    ("bu", "regime"), [(2.0, "bent"), (30.0, "crossing"), (60.0, "bundled")]
+)
 def test_regimes_from_straight_start(bu, regime):
     run = steady_state(Scene.two_filaments(bu), t_max=20)
     summary = run.summary()
     assert run.steady.reached
     assert summary["regime"] == regime
     assert summary["residual"] < 1e-4
+    if regime != "bent":
+        # held apart by the repulsion (paper: never closer than three radii, 0.03)
+        assert 0.03 < summary["min_distance"] < 0.1
     if regime == "crossing":
-        # held by the repulsion at about three filament radii (paper: never below 3)
-        assert 0.025 < summary["min_distance"] < 0.05
         # the crossing lies about a third of the way along (paper's estimate)
         pos = run.positions
         d = np.hypot(*(pos[0] - pos[1]))

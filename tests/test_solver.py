@@ -59,10 +59,13 @@ def solve_beam(n, t_end, **kwargs):
     return np.abs(res.data - eq.exact(u0, t_end)).max(), info["solver"]
 
 
-def test_fixed_step_second_order_in_time():
+@pytest.mark.parametrize(("scheme", "order"), [("ros2", 2), ("ros34pw2", 3)])
+def test_fixed_step_order_in_time(scheme, order):
     dts = [0.004, 0.002, 0.001, 0.0005]
-    errors = [solve_beam(32, 0.2, dt=dt, adaptive=False)[0] for dt in dts]
-    assert 1.8 < slope(dts, errors) < 2.3
+    errors = [
+        solve_beam(32, 0.2, dt=dt, adaptive=False, scheme=scheme)[0] for dt in dts
+    ]
+    assert order - 0.2 < slope(dts, errors) < order + 0.3
 
 
 def test_stable_far_above_explicit_limit():
