@@ -114,6 +114,23 @@ def build_parser() -> argparse.ArgumentParser:
         default=1e-5,
         help="residual max |dr/dt| of a steady state (default 1e-5)",
     )
+    p_cont = sub.add_parser(
+        "continue",
+        help="continue steady states in Bu, find folds (JSON: folds, branch)",
+    )
+    common(p_cont)
+    p_cont.add_argument(
+        "--to",
+        type=_finite("--to", positive=True),
+        required=True,
+        dest="bu_max",
+        help="continue until the first filament's Bu reaches this value",
+    )
+
+    p_play = sub.add_parser("play", help="pictures and a movie from a stored run")
+    p_play.add_argument("run_file", help="HDF5 file written by `bundling-pde run`")
+    p_play.add_argument("--out", default=None, help="folder for the pictures")
+    p_play.add_argument("--movie", action="store_true", help="also write a movie")
     return parser
 
 
@@ -163,7 +180,24 @@ def _cmd_steady(args) -> dict:
     return out
 
 
-COMMANDS = {"run": _cmd_run, "steady": _cmd_steady}
+def _cmd_continue(args) -> dict:
+    from .continuation import cli_continue
+
+    return cli_continue(_load_scene(args), args)
+
+
+def _cmd_play(args) -> dict:
+    from .playback import cli_play
+
+    return cli_play(args)
+
+
+COMMANDS = {
+    "run": _cmd_run,
+    "steady": _cmd_steady,
+    "continue": _cmd_continue,
+    "play": _cmd_play,
+}
 """dict: subcommand name -> function(args) returning the JSON summary"""
 
 

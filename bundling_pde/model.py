@@ -96,6 +96,11 @@ class BundlingPDE(PDEBase):
             for b in range(a + 1, scene.num_filaments)
         ]
 
+    def bundling_numbers(self, t: float) -> np.ndarray:
+        """Bundling number of every filament at time `t` (constant here; a subclass
+        may make it depend on time, e.g. for run-and-tumble protocols)."""
+        return self.scene.bundling_number
+
     # -- state -----------------------------------------------------------------------
     def get_initial_state(self, grid: CartesianGrid | int) -> FieldCollection:
         """The straight start on `grid` (a grid or its number of points)."""
@@ -130,7 +135,7 @@ class BundlingPDE(PDEBase):
         pos = data.reshape(scene.num_filaments, 2, n)
         d4r = op.fourth_derivative(pos, scene.bases)
         rate = -d4r
-        bu = scene.bundling_number
+        bu = self.bundling_numbers(t)
         ln_a = math.log(scene.eps_a)
         for a, b in self._pairs:
             delta = pos[a] - pos[b]
@@ -205,7 +210,7 @@ class BundlingPDE(PDEBase):
                     cols.append((2 * q + c2) * n + grid_idx)
                     vals.append(mat[c1, c2])
 
-        bu = scene.bundling_number
+        bu = self.bundling_numbers(t)
         ln_a = math.log(scene.eps_a)
         d4r = op.fourth_derivative(pos, scene.bases) if scene.bending_coupling else None
         for a, b in self._pairs:
