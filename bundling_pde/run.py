@@ -103,6 +103,7 @@ def solve_scene(
     storage_path=None,
     progress: bool = False,
     trackers: list | None = None,
+    eq=None,
     **solver_kwargs,
 ) -> Run:
     """Solve `scene` from the straight start (or `state`) until `t_end`.
@@ -120,11 +121,14 @@ def solve_scene(
         storage_path: write the trajectory to this HDF5 file
         progress (bool): show py-pde's progress bar
         trackers (list): further py-pde trackers
+        eq: solve this PDE instead of ``make_pde(scene)`` (e.g. a
+            :class:`~bundling_pde.protocols.ProtocolPDE`)
         **solver_kwargs: passed to the solver (e.g. ``rtol``, ``atol``, ``dt``)
     """
     if not (math.isfinite(t_end) and t_end > 0):
         raise ValueError(f"t_end must be a positive time, got {t_end}")
-    eq = make_pde(scene, reduce=reduce)
+    if eq is None:
+        eq = make_pde(scene, reduce=reduce)
     if state is None:
         state = eq.get_initial_state(make_grid(grid_points))
     energy = BendingEnergyTracker(eq, interval)

@@ -1,0 +1,135 @@
+r"""Time-dependent rotation: each filament's Bundling number as a function of time.
+
+Bacteria tumble by reversing one or more motors for a short time and then return to
+the run. With :class:`RotationProtocol` every filament's :math:`\mathrm{Bu}_j(t)` is
+a piecewise-constant function of time, and :class:`ProtocolPDE` solves the full
+equation of :mod:`bundling_pde.model` with those values, so repeated bundling and
+unbundling cycles run in one py-pde solve (numpy backend; the rate depends on time
+explicitly).
+
+Example (two filaments, one reverses for 0.2 of every 1.5 time units)::
+
+    protocol = RotationProtocol.run_and_tumble(
+        [50, 50], reversed_filaments=[0], run_time=1.3, tumble_time=0.2, cycles=3
+    )
+    eq = ProtocolPDE(Scene.two_filaments(50), protocol)
+
+.. autosummary::
+   :nosignatures:
+
+   RotationProtocol
+   ProtocolPDE
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+
+import numpy as np
+
+from .model import BundlingPDE
+from .scene import Scene
+
+
+class RotationProtocol:
+    r"""Piecewise-constant Bundling numbers: value ``values[k]`` from ``times[k]`` on.
+
+    Args:
+        times (sequence of float): increasing switching times, the first one 0
+        values (array of shape (len(times), N)): Bu of every filament on each piece
+    """
+
+    def __init__(self, times: Sequence[float], values):
+        times = np.asarray(times, dtype=float)
+        values = np.atleast_2d(np.asarray(values, dtype=float))
+        if times.ndim != 1 or len(times) < 1 or times[0] != 0:
+            raise ValueError("times must be a sequence of switching times starting at 0")
+        if np.any(np.diff(times) <= 0):
+            raise ValueError("times must increase strictly")
+        if values.shape[0] != len(times):
+            raise ValueError(
+                f"values must have one row per switching time ({len(times)}), got "
+                f"{values.shape[0]}"
+            )
+        if not np.all(np.isfinite(values)):
+            raise ValueError("values (Bundling numbers) must be finite")
+        self.times = times
+        self.values = values
+
+    @property
+    def num_filaments(self) -> int:
+        """int: number of filaments the protocol drives"""
+        return self.values.shape[1]
+
+    def __call__(self, t: float) -> np.ndarray:
+        """Bundling numbers of all filaments at time `t`."""
+        k = int(np.searchsorted(self.times, t, side="right")) - 1
+        return self.values[max(k, 0)]
+
+    @classmethod
+    def run_and_tumble(
+        cls,
+        bundling_number: Sequence[float],
+        *,
+        reversed_filaments: Sequence[int],
+        run_time: float,
+        tumble_time: float,
+        cycles: int,
+    ) -> RotationProtocol:
+        """Runs of `run_time` separated by tumbles of `tumble_time`.
+
+        During a tumble the filaments listed in `reversed_filaments` (0-based) turn
+        the other way (their Bu changes sign); the run follows again.
+
+        Args:
+            bundling_number: Bu of every filament during a run
+            reversed_filaments: filaments whose motor reverses in a tumble
+            run_time (float): duration of each run
+            tumble_time (float): duration of each tumble
+            cycles (int): number of run + tumble cycles (a final run follows)
+        """
+        run = np.asarray(bundling_number, dtype=float)
+        if run_time <= 0 or tumble_time <= 0:
+            raise ValueError("run_time and tumble_time must be positive")
+        if int(cycles) != cycles or cycles < 1:
+            raise ValueError(f"cycles must be a positive integer, got {cycles}")
+        tumble = run.copy()
+        for k in reversed_filaments:
+            if not 0 <= k < len(run):
+                raise ValueError(f"reversed_filaments: no filament {k} (0-based)")
+            tumble[k] = -run[k]
+        times, values = [0.0], [run]
+        for c in range(int(cycles)):
+            start = c * (run_time + tumble_time) + run_time
+            times += [start, start + tumble_time]
+            values += [tumble, run]
+        return cls(times, np.array(values))
+
+
+class ProtocolPDE(BundlingPDE):
+    """The full bundling equation with Bundling numbers following a protocol.
+
+    Args:
+        scene (:class:`~bundling_pde.scene.Scene`): bases and parameters (its own
+            Bundling numbers are replaced by the protocol's)
+        protocol (:class:`RotationProtocol`): Bu of every filament over time
+    """
+
+    explicit_time_dependence = True
+
+    def __init__(self, scene: Scene, protocol: RotationProtocol):
+        super().__init__(scene)
+        if protocol.num_filaments != scene.num_filaments:
+            raise ValueError(
+                f"protocol drives {protocol.num_filaments} filaments, the scene has "
+                f"{scene.num_filaments}"
+            )
+        self.protocol = protocol
+
+    def bundling_numbers(self, t: float) -> np.ndarray:
+        """Bundling numbers of all filaments at time `t`, from the protocol."""
+        return self.protocol(t)
+
+    def make_evolution_rate(self, state, backend):
+        """No compiled rate: the numpy path evaluates the protocol."""
+        raise NotImplementedError("ProtocolPDE runs on the numpy backend")
