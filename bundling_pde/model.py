@@ -107,8 +107,8 @@ class BundlingPDE(PDEBase):
         return straight_state(self.scene, grid)
 
     def filament_positions(self, state: FieldCollection) -> np.ndarray:
-        """Positions of all filaments as an array of shape (N, 2, n)."""
-        return np.asarray(state.data).reshape(self.scene.num_filaments, 2, -1)
+        """Positions of all filaments as a new array of shape (N, 2, n)."""
+        return np.array(state.data).reshape(self.scene.num_filaments, 2, -1)  # a copy
 
     def _check_state(self, state: FieldCollection) -> int:
         expected = 2 * self.scene.num_filaments

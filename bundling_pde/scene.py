@@ -28,6 +28,15 @@ signed: a negative value is counter-rotation. The scene file is TOML::
     [hydrodynamics]      # optional
     bending_coupling = true
 
+A symmetric ring (paper, Sec. N filaments) may replace the ``[[filament]]`` tables by
+one ``[ring]`` table, giving either the per-filament number ``bu`` of the general
+equation or the paper's N-filament number ``bu_n`` = (N - 1) ``bu`` (Eq.
+``eq:finalN``)::
+
+    [ring]
+    num_filaments = 6
+    bu_n = 40            # the paper's Bu_N; each filament then has bu = 8
+
 .. autosummary::
    :nosignatures:
 
@@ -252,12 +261,20 @@ class Scene:
         """Build a scene from the dictionary of a scene file (see module docstring)."""
         if not isinstance(data, dict):
             raise ValueError("a scene must be a table of parameters")
-        known = {"eps_a", "eps_h", "filament", "repulsion", "hydrodynamics"}
+        known = {"eps_a", "eps_h", "filament", "ring", "repulsion", "hydrodynamics"}
         unknown = set(data) - known
         if unknown:
             raise ValueError(
                 f"unknown scene parameter(s) {sorted(unknown)}; allowed: {sorted(known)}"
             )
+        if "ring" in data:
+            if "filament" in data:
+                raise ValueError("ring: give either [ring] or [[filament]] tables")
+            bases, bus = _ring_from_dict(data["ring"])
+            data = {k: v for k, v in data.items() if k != "ring"}
+            data["filament"] = [
+                {"base": list(b), "bu": float(u)} for b, u in zip(bases, bus, strict=True)
+            ]
         filaments = data.get("filament")
         if not isinstance(filaments, list) or not filaments:
             raise ValueError("filament: a scene needs at least one [[filament]] table")
@@ -386,6 +403,22 @@ class Scene:
         if np.allclose(self.bases, expected, atol=tol, rtol=0):
             return n
         return 0
+
+
+def _ring_from_dict(ring) -> tuple[np.ndarray, np.ndarray]:
+    """Bases and per-filament Bu of a ``[ring]`` table."""
+    if not isinstance(ring, dict) or set(ring) - {"num_filaments", "bu", "bu_n"}:
+        raise ValueError("ring: a table with num_filaments and one of bu, bu_n")
+    num = ring.get("num_filaments")
+    if not (isinstance(num, int) and not isinstance(num, bool) and num >= 2):
+        raise ValueError(f"ring.num_filaments must be an integer >= 2, got {num!r}")
+    if ("bu" in ring) == ("bu_n" in ring):
+        raise ValueError("ring: give exactly one of bu (per filament) and bu_n (Bu_N)")
+    key = "bu" if "bu" in ring else "bu_n"
+    if not _is_number(ring[key]):
+        raise ValueError(f"ring.{key} must be a number, got {ring[key]!r}")
+    scene = Scene.ring(num, float(ring[key]), ring_number=key == "bu_n")
+    return scene.bases, scene.bundling_number
 
 
 def _is_number(value) -> bool:

@@ -128,3 +128,15 @@ def test_make_pde_reduces_only_symmetric_scenes():
     )
     with pytest.raises(ValueError, match="ring"):
         make_pde(ASYMMETRIC, reduce=True)
+
+
+@pytest.mark.parametrize("num", [3, 4, 6])
+def test_reduced_ring_solve_equals_full_solve(num):
+    """Eq. eq:finalN solved as one filament gives the full N-filament solve."""
+    scene = Scene.ring(num, 60.0, ring_number=True)
+    kwargs = {"grid_points": 32, "rtol": 1e-7, "atol": 1e-9}
+    red = solve_scene(scene, 0.05, **kwargs)
+    full = solve_scene(scene, 0.05, reduce=False, **kwargs)
+    assert isinstance(red.eq, RingPDE) and isinstance(full.eq, BundlingPDE)
+    assert np.abs(red.positions[0] - scene.bases[0][:, None]).max() > 0.1  # it moved
+    np.testing.assert_allclose(red.positions, full.positions, atol=1e-6)

@@ -49,11 +49,12 @@ def test_tip_converges_at_second_order_in_n():
 
 
 def test_weakly_bent_branch_ends_near_paper_threshold():
-    """Steady weakly bent states exist at Bu = 2 and not at Bu = 2.3 (paper: ~2.1)."""
-    eq, state = newton(2.0, 64)
+    """Newton from straight finds weakly bent states at Bu = 2.1 and none at 2.12:
+    the branch folds at Bu = 2.108 (paper: ~2.1)."""
+    eq, state = newton(2.1, 128)
     assert summarize(eq, state)["regime"] == "bent"
     with pytest.raises(SteadyStateNotFound):
-        newton(2.3, 64)
+        newton(2.12, 128)
 
 
 @pytest.mark.parametrize(

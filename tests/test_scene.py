@@ -102,3 +102,25 @@ def test_invalid_scene_files(tmp_path, text, match):
 def test_missing_scene_file(tmp_path):
     with pytest.raises(ValueError, match="cannot be read"):
         Scene.from_file(tmp_path / "nope.toml")
+
+
+def test_ring_scene_file_says_which_bundling_number(tmp_path):
+    """bu_n is the paper's N-filament Bu_N = (N - 1) Bu_j; bu is per filament."""
+    path = tmp_path / "ring.toml"
+    path.write_text("[ring]\nnum_filaments = 6\nbu_n = 40\n")
+    scene = Scene.from_file(path)
+    assert scene.ring_symmetry() == 6
+    np.testing.assert_allclose(scene.bundling_number, 8.0)
+    path.write_text("[ring]\nnum_filaments = 6\nbu = 40\n")
+    np.testing.assert_allclose(Scene.from_file(path).bundling_number, 40.0)
+    for text, word in [
+        ("[ring]\nnum_filaments = 6\nbu = 4\nbu_n = 4\n", "exactly one"),
+        ("[ring]\nnum_filaments = 1\nbu = 4\n", "num_filaments"),
+        (
+            "[ring]\nnum_filaments = 3\nbu = 4\n[[filament]]\nbase = [0, 0]\nbu = 1\n",
+            "either",
+        ),
+    ]:
+        path.write_text(text)
+        with pytest.raises(ValueError, match=word):
+            Scene.from_file(path)

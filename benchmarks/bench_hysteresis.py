@@ -1,0 +1,37 @@
+"""Benchmark: the time-stepping hysteresis diagram and the fold continuation.
+
+Targets (issue 3): both directions, at least 60 values of Bu, n = 128, in under
+2 minutes; continuation of the weakly bent branch through its fold in under 10 s.
+
+Run: ``python benchmarks/bench_hysteresis.py``
+"""
+
+from __future__ import annotations
+
+import json
+import time
+
+from bundling_pde.continuation import continue_branch
+from bundling_pde.scene import Scene
+from bundling_pde.sweeps import default_bu_values, hysteresis
+
+
+def main(grid_points: int = 128, num: int = 61) -> dict:
+    scene = Scene.two_filaments(1.0)
+    start = time.perf_counter()
+    branch = continue_branch(scene, bu_max=3.0, grid_points=grid_points, max_folds=1)
+    t_fold = time.perf_counter() - start
+    start = time.perf_counter()
+    res = hysteresis(scene, default_bu_values(num), grid_points=grid_points)
+    t_hyst = time.perf_counter() - start
+    return {
+        "fold_bu": branch.folds[0].bu,
+        "fold_continuation_s": t_fold,
+        "hysteresis_s": t_hyst,
+        "hysteresis_values": 2 * len(res["up"].bu),
+        "sweep_s": {k: v.wall_time for k, v in res.items()},
+    }
+
+
+if __name__ == "__main__":
+    print(json.dumps(main(), indent=1))

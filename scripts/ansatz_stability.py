@@ -1,0 +1,65 @@
+"""Paper Fig. 16: leading eigenvalue of the ansatz (Eq. eq:linear) against Bu.
+
+Beside it, the leading eigenvalue of the numerical steady state (RingPDE Jacobian)
+along the weakly bent branch, which vanishes at the fold. Writes
+``output/ansatz_stability.png``.
+
+Run: ``python scripts/ansatz_stability.py [--grid-points 128] [--intervals 200]``
+"""
+
+from __future__ import annotations
+
+import argparse
+from pathlib import Path
+
+import matplotlib.pyplot as plt
+import numpy as np
+
+from bundling_pde.continuation import continue_branch
+from bundling_pde.plotting import save_figure
+from bundling_pde.scene import Scene
+from bundling_pde.stability import (
+    ansatz_leading_eigenvalues,
+    critical_point_track,
+    zero_crossing,
+)
+
+OUT = Path(__file__).parents[1] / "output"
+
+
+def main(grid_points: int = 128, intervals: int = 200, out: Path = OUT) -> dict:
+    """Draw the figure; return the zero crossing of the ansatz and the fold."""
+    track = critical_point_track(np.linspace(0.1, 2.2, 85), grid_points=grid_points)
+    bu = np.linspace(1.0, 3.2, 89)
+    sigma = ansatz_leading_eigenvalues(bu, track, intervals=intervals).real
+    branch = continue_branch(
+        Scene.two_filaments(1.0),
+        bu_start=1.0,
+        bu_max=3.0,
+        grid_points=grid_points,
+        max_folds=1,
+    )
+    ev = np.array([e[0].real for e in branch.eigenvalues])
+    fig, ax = plt.subplots(figsize=(6, 4.5))
+    ax.plot(bu, sigma, "k-", label="ansatz, Eq. (eq:linear)")
+    ax.plot(branch.bu, ev, "C0--", label="numerical steady state (Jacobian)")
+    crossing = zero_crossing(bu, sigma)
+    ax.axhline(0, color="grey", lw=0.5)
+    if np.isfinite(crossing):
+        ax.axvline(crossing, color="r", ls="-.", lw=0.8, label=f"Bu = {crossing:.3f}")
+    ax.set(xlabel="Bu", ylabel=r"Re $\sigma_{\max}$")
+    ax.legend()
+    save_figure(fig, Path(out) / "ansatz_stability.png")
+    return {
+        "ansatz_zero_crossing": crossing,
+        "ansatz_peak": [float(bu[np.argmax(sigma)]), float(sigma.max())],
+        "fold": branch.folds[0].bu if branch.folds else None,
+    }
+
+
+if __name__ == "__main__":
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--grid-points", type=int, default=128)
+    parser.add_argument("--intervals", type=int, default=200)
+    args = parser.parse_args()
+    print(main(args.grid_points, args.intervals))

@@ -1,0 +1,61 @@
+"""Paper Fig. 14: small-Bu asymptotics against numerical steady states.
+
+(a) x(s) and y(s) + 1/2 of filament 1 for Bu = 1 and 2, numerical (Newton on the
+reduced pair) against Bu x1 and Bu^2 y2; (b) the rescaled distance
+1 - (d - 1)/(d_min - 1) against s/s_c. Writes ``output/asymptotics.png``.
+
+Run: ``python scripts/asymptotics.py [--grid-points 128]``
+"""
+
+from __future__ import annotations
+
+import argparse
+from pathlib import Path
+
+import matplotlib.pyplot as plt
+import numpy as np
+
+from bundling_pde.analysis import small_bu_shape
+from bundling_pde.continuation import BundlingFamily
+from bundling_pde.plotting import save_figure
+from bundling_pde.scene import Scene
+from bundling_pde.stability import critical_point
+
+OUT = Path(__file__).parents[1] / "output"
+
+
+def main(grid_points: int = 128, out: Path = OUT) -> dict:
+    """Draw the figure; return the largest deviation from the asymptotics per Bu."""
+    fam = BundlingFamily(Scene.two_filaments(1.0), grid_points=grid_points)
+    s = (np.arange(grid_points) + 0.5) / grid_points
+    fig, (ax1, ax2) = plt.subplots(1, 2, figsize=(11, 4.5))
+    u, result = fam.straight(), {}
+    for bu, ls in ((1.0, "-"), (2.0, "--")):
+        for b in np.linspace(0.25, bu, 8):  # follow the weakly bent branch
+            u, _ = fam.newton(u, b)
+        x, y = u.reshape(2, -1)
+        xa, ya = small_bu_shape(bu, s)
+        ax1.plot(s, x, "k" + ls, lw=2, label=f"x, Bu = {bu:g}")
+        ax1.plot(s, y + 0.5, "b" + ls, lw=2, label=f"y + 1/2, Bu = {bu:g}")
+        ax1.plot(s, xa, "r" + ls, lw=0.8)
+        ax1.plot(s, ya + 0.5, "r" + ls, lw=0.8)
+        d = 2 * np.hypot(x, y)
+        s_c, _, _ = critical_point(s, x, y)
+        ax2.plot(s / s_c, 1 - (d - 1) / (d.min() - 1), "k" + ls, label=f"Bu = {bu:g}")
+        result[bu] = {
+            "x_error": float(np.abs(x - xa).max() / np.abs(xa).max()),
+            "y_error": float(np.abs(y - ya).max() / np.abs(ya + 0.5).max()),
+            "s_c": s_c,
+        }
+    ax1.set(xlabel="s", title="(a) numerical (thick) and asymptotic (thin red)")
+    ax1.legend(fontsize=8)
+    ax2.set(xlabel="$s/s_c$", ylabel=r"$1 - (d-1)/(d_{\min}-1)$", title="(b) rescaled")
+    ax2.legend()
+    save_figure(fig, Path(out) / "asymptotics.png")
+    return result
+
+
+if __name__ == "__main__":
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--grid-points", type=int, default=128)
+    print(main(parser.parse_args().grid_points))

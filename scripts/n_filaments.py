@@ -1,0 +1,97 @@
+"""Paper Figs. 10 and 11: symmetric rings of N = 3 and 6, and three asymmetric filaments.
+
+Fig. 10: N = 3 and N = 6 evenly on the circle of diameter h0 at the paper's N-filament
+number Bu_N = 60 (per filament Bu_N / (N - 1)), solved as one filament (Eq. eq:finalN):
+crossing at intermediate times, bundled at the end.
+
+Fig. 11: bases [0, -0.05 L], [0, 0.25 L], [0, 0.05 L] with Bu = 30. The paper's text is
+not consistent (it calls the spacing 3:1 and takes eps_h = 0.1 as "the largest" ratio,
+while these bases are 0.1 L, 0.2 L and 0.3 L apart). We take h0 = 0.1 L, the closest
+spacing, so eps_h = 0.1 and the bases are (0, -0.5), (0, 2.5), (0, 0.5) in units of
+h0; Bu = 30 for every filament. The script records when each pair crosses (winding
+3pi/4) and bundles (winding 3 pi). Writes ``output/n_filaments.png``.
+
+Run: ``python scripts/n_filaments.py [--grid-points 128]``
+"""
+
+from __future__ import annotations
+
+import argparse
+from pathlib import Path
+
+import matplotlib.pyplot as plt
+import numpy as np
+from pde import CallbackTracker
+
+from bundling_pde.diagnostics import winding_angle
+from bundling_pde.plotting import plot_shapes_3d, save_figure
+from bundling_pde.run import make_pde, solve_scene
+from bundling_pde.scene import Scene
+
+OUT = Path(__file__).parents[1] / "output"
+ASYMMETRIC = Scene([[0, -0.5], [0, 2.5], [0, 0.5]], 30.0)
+PAIRS = [(0, 2), (0, 1), (1, 2)]  # closest pair first
+
+
+def first_times(scene, t_end, grid_points, snapshots):
+    """Run `scene`; return the run, snapshots and when each pair crossed / bundled."""
+    eq = make_pde(scene)
+    winding, snaps = [], []
+
+    def record(state, t):
+        pos = eq.filament_positions(state)
+        winding.append([t] + [abs(winding_angle(pos, i, j)) / np.pi for i, j in PAIRS])
+        if any(abs(t - ts) < 1e-9 for ts in snapshots):
+            snaps.append((t, pos))
+
+    run = solve_scene(
+        scene,
+        t_end,
+        grid_points=grid_points,
+        interval=0.01,
+        steady_tol=1e-5,
+        trackers=[CallbackTracker(record, 0.005)],
+    )
+    w = np.array(winding)
+    events = {}
+    for k, pair in enumerate(PAIRS):
+        for name, level in (("cross", 0.75), ("bundle", 3.0)):
+            hit = w[:, k + 1] >= level
+            events[f"{name} {pair[0] + 1}-{pair[1] + 1}"] = (
+                float(w[np.argmax(hit), 0]) if hit.any() else None
+            )
+    return run, snaps, events
+
+
+def main(grid_points: int = 128, out: Path = OUT) -> dict:
+    """Draw Figs. 10 and 11; return the crossing and bundling times."""
+    cases = {
+        "N = 3": Scene.ring(3, 60.0, ring_number=True),
+        "N = 6": Scene.ring(6, 60.0, ring_number=True),
+        "asymmetric": ASYMMETRIC,
+    }
+    snapshots = (0.02, 0.05, 0.1)
+    fig = plt.figure(figsize=(13, 10))
+    results = {}
+    for row, (name, scene) in enumerate(cases.items()):
+        run, snaps, events = first_times(scene, 3.0, grid_points, snapshots)
+        results[name] = {"events": events, "final": run.summary(), "t": run.t}
+        frames = snaps + [(run.t, run.positions)]
+        for k, (t, pos) in enumerate(frames):
+            ax = fig.add_subplot(3, 4, 4 * row + k + 1, projection="3d")
+            plot_shapes_3d(pos, ax, title=f"{name}, t = {t:.3g}")
+    save_figure(fig, out / "n_filaments.png")
+    return results
+
+
+if __name__ == "__main__":
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--grid-points", type=int, default=128)
+    args = parser.parse_args()
+    for name, r in main(args.grid_points).items():
+        print(
+            f"{name}: final {r['final']['regime']} at t = {r['t']:.3g}, "
+            f"min distance {r['final']['min_distance']:.3f}"
+        )
+        for event, t in r["events"].items():
+            print(f"    {event}: t = {t}")

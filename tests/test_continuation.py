@@ -1,0 +1,83 @@
+"""Continuation of the symmetric pair: folds, stability, the CLI."""
+
+from __future__ import annotations
+
+import argparse
+
+import numpy as np
+import pytest
+
+from bundling_pde.continuation import (
+    BundlingFamily,
+    cli_continue,
+    continue_branch,
+    leading_eigenvalues,
+)
+from bundling_pde.scene import Scene
+
+
+@pytest.fixture(scope="module")
+def branch64():
+    return continue_branch(Scene.two_filaments(1.0), bu_max=5.0, grid_points=64)
+
+
+def test_family_is_affine_in_bu():
+    fam = BundlingFamily(Scene.two_filaments(1.0), grid_points=32)
+    u = fam.straight() + 0.01 * np.random.default_rng(0).standard_normal(fam.size)
+    f_mid = fam.residual(u, 1.5)
+    assert np.allclose(f_mid, 0.5 * (fam.residual(u, 1.0) + fam.residual(u, 2.0)))
+    eps = 0.5  # f is affine in Bu: the central difference is exact
+    fd = (fam.residual(u, 1.5 + eps) - fam.residual(u, 1.5 - eps)) / (2 * eps)
+    assert np.allclose(fd, fam.derivative_p(u), rtol=1e-5, atol=1e-6)
+
+
+def test_weakly_bent_fold_and_crossing_fold(branch64):
+    folds = [f.bu for f in branch64.folds]
+    # going up the weakly bent branch folds near 2.1 (crossing onset); the unstable
+    # branch turns back at 1.5 onto the stable crossing branch (paper: 2.1 and 1.5)
+    assert len(folds) == 2
+    assert 2.09 < folds[0] < 2.12
+    assert 1.49 < folds[1] < 1.53
+    for fold in branch64.folds:  # one eigenvalue of J vanishes at a fold
+        assert abs(fold.eigenvalue) < 1e-3
+
+
+def test_stability_changes_at_the_folds(branch64):
+    bu = np.array(branch64.bu)
+    stable = branch64.stable
+    i1, i2 = (f.index for f in branch64.folds)
+    assert stable[: i1 + 1].all()  # weakly bent: stable
+    assert not stable[i1 + 1 : i2 + 1].any()  # between the folds: unstable
+    assert stable[i2 + 1 :].all()  # crossing branch: stable
+    assert bu[-1] == pytest.approx(5.0)
+    rows = branch64.table()
+    assert rows[0]["regime"] == "bent" and rows[-1]["regime"] == "crossing"
+    # small Bu: E_b ~ Bu^2 on the weakly bent branch
+    e = branch64.bending_energy[:3, 0]
+    slope = np.polyfit(np.log(bu[:3]), np.log(e), 1)[0]
+    assert slope == pytest.approx(2.0, abs=0.02)
+
+
+def test_leading_eigenvalues_of_a_beam():
+    # straight filament at Bu = 0: clamped-free beam, sigma_1 = -K beta_1^4
+    fam = BundlingFamily(Scene.two_filaments(1.0), grid_points=128)
+    vals = leading_eigenvalues(fam.jacobian(fam.straight(), 0.0), 2)
+    coeff = 1 - np.log(0.1) / np.log(1e-3)
+    assert vals[0].real == pytest.approx(-coeff * 1.8751040687**4, rel=1e-3)
+
+
+def test_cli_continue_json():
+    args = argparse.Namespace(bu_max=2.5, grid_points=32, rtol=1e-4)
+    out = cli_continue(Scene.two_filaments(30.0), args)
+    assert [round(f["bu"], 1) for f in out["folds"]] == [2.1, 1.5]
+    assert out["branch"][-1]["bu"] == pytest.approx(2.5)
+    assert {"bu", "bending_energy", "tip", "min_distance", "eigenvalues"} <= set(
+        out["branch"][0]
+    )
+
+
+def test_bad_input():
+    with pytest.raises(ValueError, match="bu_max"):
+        continue_branch(Scene.two_filaments(1.0), bu_start=1.0, bu_max=0.5)
+    with pytest.raises(ValueError, match="filament"):
+        BundlingFamily(Scene.two_filaments(1.0), filament=3)

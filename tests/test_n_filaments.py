@@ -1,0 +1,92 @@
+"""N filaments: asymmetric arrangement, unbundling and run-and-tumble protocols."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+from pde import CallbackTracker
+
+from bundling_pde.diagnostics import winding_angle
+from bundling_pde.protocols import ProtocolPDE, RotationProtocol
+from bundling_pde.run import make_pde, solve_scene
+from bundling_pde.scene import Scene
+
+
+def test_protocol_is_piecewise_constant_and_validated():
+    prot = RotationProtocol.run_and_tumble(
+        [50, 40], reversed_filaments=[1], run_time=1.0, tumble_time=0.5, cycles=2
+    )
+    np.testing.assert_array_equal(prot(0.5), [50, 40])
+    np.testing.assert_array_equal(prot(1.2), [50, -40])
+    np.testing.assert_array_equal(prot(1.6), [50, 40])
+    np.testing.assert_array_equal(prot(2.7), [50, -40])
+    np.testing.assert_array_equal(prot(9.0), [50, 40])
+    with pytest.raises(ValueError, match="times"):
+        RotationProtocol([0.5, 1.0], [[1], [2]])
+    with pytest.raises(ValueError, match="cycles"):
+        RotationProtocol.run_and_tumble(
+            [1], reversed_filaments=[0], run_time=1, tumble_time=1, cycles=0
+        )
+    with pytest.raises(ValueError, match="protocol drives"):
+        ProtocolPDE(Scene.ring(3, 1.0), prot)
+
+
+def winding_record(eq, scene, t_end, pairs, n=48, state=None):
+    rec = []
+
+    def record(s, t):
+        pos = eq.filament_positions(s)
+        rec.append([t] + [abs(winding_angle(pos, i, j)) / np.pi for i, j in pairs])
+
+    solve_scene(
+        scene,
+        t_end,
+        grid_points=n,
+        eq=eq,
+        state=state,
+        interval=0.01,
+        trackers=[CallbackTracker(record, 0.005)],
+    )
+    return np.array(rec)
+
+
+def test_run_and_tumble_bundles_and_unbundles_repeatedly():
+    """Each run bundles (winding >= 3 pi), each tumble unbundles (< 3 pi)."""
+    scene = Scene.two_filaments(50.0)
+    prot = RotationProtocol.run_and_tumble(
+        [50, 50], reversed_filaments=[0], run_time=0.5, tumble_time=0.1, cycles=1
+    )
+    eq = ProtocolPDE(scene, prot)
+    rec = winding_record(eq, scene, 1.1, [(0, 1)], n=48)
+    for t_end_of_phase, bundled in [(0.5, True), (0.6, False), (1.1, True)]:
+        w = rec[np.argmin(np.abs(rec[:, 0] - t_end_of_phase)), 1]
+        assert (w >= 3) == bundled, (t_end_of_phase, w)
+
+
+def test_unbundling_is_faster_than_bundling():
+    """N = 2 at Bu = 50: reversing one motor unwraps the bundle far faster than
+    the pair bundled from straight (paper Sec. unbundling)."""
+    scene = Scene.two_filaments(50.0)
+    eq = make_pde(scene)
+    rec = winding_record(eq, scene, 0.6, [(0, 1)], n=48)
+    t_bundle = rec[np.argmax(rec[:, 1] >= 3), 0]
+    assert rec[-1, 1] >= 3 and t_bundle > 0.1
+    run = solve_scene(scene, 0.6, grid_points=48)
+    start = run.eq.expand(run.state)
+    flipped = scene.with_bundling_number([-50, 50])
+    rec2 = winding_record(make_pde(flipped), flipped, 0.1, [(0, 1)], n=48, state=start)
+    assert rec2[0, 1] >= 3
+    t_unbundle = rec2[np.argmax(rec2[:, 1] < 3), 0]
+    assert 0 < t_unbundle < t_bundle / 5
+
+
+def test_asymmetric_closest_pair_first():
+    """Bases (0,-0.5), (0,2.5), (0,0.5) h0 at Bu = 30: filaments 1 and 3 (closest)
+    cross and bundle first; filament 2 joins the pair afterwards (paper Fig. 11)."""
+    scene = Scene([[0, -0.5], [0, 2.5], [0, 0.5]], 30.0)
+    pairs = [(0, 2), (0, 1), (1, 2)]
+    rec = winding_record(make_pde(scene), scene, 1.0, pairs, n=64)
+    cross = [rec[np.argmax(rec[:, k + 1] >= 0.75), 0] for k in range(3)]
+    assert all(w >= 0.75 for w in rec[-1, 1:])  # all pairs have crossed
+    assert cross[0] < cross[1] and cross[0] < cross[2]
+    assert rec[-1, 1] >= 3  # the closest pair has bundled
