@@ -19,12 +19,25 @@ import numpy as np
 
 from bundling_pde import dimensional as dim
 
-BU_CRITICAL = 2.1  # replaced by the computed fold of the weakly bent branch
+BU_CRITICAL = None  # None: the computed fold of the weakly bent branch (2.108)
+
+
+def computed_critical_bu(grid_points: int = 128) -> float:
+    """The crossing onset: the first fold of the weakly bent branch (continuation)."""
+    from bundling_pde.continuation import continue_branch
+    from bundling_pde.scene import Scene
+
+    branch = continue_branch(
+        Scene.two_filaments(1.0), bu_max=3.0, grid_points=grid_points, max_folds=1
+    )
+    return branch.folds[0].bu
+
+
 OUTPUT = Path(__file__).resolve().parents[1] / "output" / "experiments.png"
 MATERIAL = {"E": dim.E_POLYSTYRENE, "mu": dim.MU_SILICONE_OIL}
 
 
-def predict(bu_critical: float = BU_CRITICAL) -> dict[str, np.ndarray]:
+def predict(bu_critical: float) -> dict[str, np.ndarray]:
     """Critical rotation rates (rad/s) for the paper's filaments (SI units)."""
     h0 = np.linspace(*dim.H0_RANGE, 101)
     omega_19 = np.array(
@@ -40,11 +53,13 @@ def predict(bu_critical: float = BU_CRITICAL) -> dict[str, np.ndarray]:
     return {"h0": h0, "omega_19": omega_19, "L": L, "omega_20": omega_20}
 
 
-def main(bu_critical: float = BU_CRITICAL, out: Path | str = OUTPUT) -> dict:
+def main(bu_critical: float | None = BU_CRITICAL, out: Path | str = OUTPUT) -> dict:
     """Plot the predictions of :func:`predict` into the image file `out`."""
     from matplotlib.backends.backend_agg import FigureCanvasAgg
     from matplotlib.figure import Figure
 
+    if bu_critical is None:
+        bu_critical = computed_critical_bu()
     pred = predict(bu_critical)
     fig = Figure(figsize=(10, 4), layout="constrained")
     FigureCanvasAgg(fig)
@@ -68,7 +83,12 @@ def main(bu_critical: float = BU_CRITICAL, out: Path | str = OUTPUT) -> dict:
 
 if __name__ == "__main__":
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--bu-critical", type=float, default=BU_CRITICAL)
+    parser.add_argument(
+        "--bu-critical",
+        type=float,
+        default=BU_CRITICAL,
+        help="critical Bu (default: the computed fold, 2.108)",
+    )
     parser.add_argument("--out", type=Path, default=OUTPUT)
     args = parser.parse_args()
     pred = main(bu_critical=args.bu_critical, out=args.out)
