@@ -1,0 +1,60 @@
+"""Symmetric rings: the full N-filament solve against the reduced one-filament solve.
+
+N = 6 evenly on the circle of diameter h0, n = 128, from straight to the steady state
+(to t = 3 with the same solver and tolerances), side by side in one run. The paper's
+ring number Bu_N = 40 (per filament 8, a steady crossing) and the per-filament Bu = 40
+(Bu_N = 200, a bundle) are both run. Accuracy: the difference of the final bending
+energies of the two solves.
+
+    python benchmarks/bench_rings.py
+"""
+
+from __future__ import annotations
+
+import time
+
+import bundling_pde.solver  # noqa: F401
+from bundling_pde.diagnostics import classify_regime
+from bundling_pde.run import make_pde
+from bundling_pde.scene import Scene
+
+
+def solve(scene, reduce, n=128, t_end=3.0):
+    eq = make_pde(scene, reduce=reduce)
+    state = eq.get_initial_state(n)
+    start = time.perf_counter()
+    out = eq.solve(
+        state,
+        t_end,
+        dt=1e-6,
+        solver="rosenbrock",
+        tracker=None,
+        backend="numpy",
+        rtol=1e-4,
+        atol=1e-6,
+    )
+    return time.perf_counter() - start, eq, out
+
+
+def main():
+    cases = {
+        "Bu_N = 40 (Bu_j = 8)": Scene.ring(6, 40.0, ring_number=True),
+        "Bu_j = 40 (Bu_N = 200)": Scene.ring(6, 40.0),
+    }
+    for name, scene in cases.items():
+        wall_red, eq_red, red = solve(scene, True)
+        wall_full, eq_full, full = solve(scene, False)
+        e_red = eq_red.bending_energy(red)
+        e_full = eq_full.bending_energy(full)
+        print(
+            f"N = 6, {name}: reduced {wall_red:.3f} s "
+            f"({classify_regime(eq_red.filament_positions(red))}, E_b {e_red[0]:.3f}), "
+            f"full {wall_full:.3f} s "
+            f"({classify_regime(eq_full.filament_positions(full))}, E_b "
+            f"{e_full.min():.3f}..{e_full.max():.3f}); full / reduced = "
+            f"{wall_full / wall_red:.1f}"
+        )
+
+
+if __name__ == "__main__":
+    main()
