@@ -14,6 +14,7 @@ package version, so :func:`load_run` rebuilds the PDE and every filament's posit
 
 from __future__ import annotations
 
+import json
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -72,6 +73,28 @@ class StoredRun:
         return (np.arange(n) + 0.5) / n
 
 
+def _check_run_file(path: Path) -> None:
+    """Raise ValueError unless `path` is an HDF5 run file of bundling_pde.
+
+    Checked with h5py before py-pde opens the file, since py-pde's FileStorage logs
+    a warning before failing on some foreign HDF5 files (the command line's error
+    stays one line).
+    """
+    import h5py
+
+    if not path.is_file():
+        raise ValueError(f"run file {path} does not exist")
+    if not h5py.is_hdf5(path):
+        raise ValueError(f"run file {path} is not an HDF5 file")
+    with h5py.File(path, "r") as f:
+        try:
+            fmt = json.loads(f.attrs.get("format", "null"))
+        except (TypeError, ValueError):
+            fmt = None
+        if fmt != FORMAT or "times" not in f or "data" not in f:
+            raise ValueError(f"run file {path} was not written by bundling_pde")
+
+
 def load_run(path: str | Path) -> StoredRun:
     """Load a run written through :func:`run_storage` (e.g. by ``bundling-pde run``).
 
@@ -81,8 +104,7 @@ def load_run(path: str | Path) -> StoredRun:
     from .run import make_pde
 
     path = Path(path)
-    if not path.is_file():
-        raise ValueError(f"run file {path} does not exist")
+    _check_run_file(path)
     storage = FileStorage(path, write_mode="read_only")
     info = storage.info
     if info.get("format") != FORMAT or "scene" not in info:

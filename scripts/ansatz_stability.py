@@ -25,6 +25,7 @@ from bundling_pde.stability import (
 )
 
 OUT = Path(__file__).parents[1] / "output"
+QUICK = {"grid_points": 32, "intervals": 40}  # test resolution (tests/test_scripts.py)
 
 
 def main(grid_points: int = 128, intervals: int = 200, out: Path = OUT) -> dict:

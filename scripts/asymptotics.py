@@ -22,6 +22,7 @@ from bundling_pde.scene import Scene
 from bundling_pde.stability import critical_point
 
 OUT = Path(__file__).parents[1] / "output"
+QUICK = {"grid_points": 32}  # test resolution (tests/test_scripts.py)
 
 
 def main(grid_points: int = 128, out: Path = OUT) -> dict:

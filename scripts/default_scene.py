@@ -21,6 +21,7 @@ from bundling_pde.scene import Scene
 from bundling_pde.storage import load_run
 
 OUT = Path(__file__).parents[1] / "output"
+QUICK = {"grid_points": 32}  # test resolution (tests/test_scripts.py)
 
 
 def main(out: Path = OUT, grid_points: int = 128) -> dict:

@@ -23,6 +23,11 @@ from bundling_pde.scene import Scene
 from bundling_pde.sweeps import default_bu_values, hysteresis
 
 OUT = Path(__file__).parents[1] / "output"
+QUICK = {
+    "grid_points": 32,
+    "num": 8,
+    "bu_max": 3.0,
+}  # test resolution (tests/test_scripts.py)
 
 
 def main(grid_points: int = 128, num: int = 61, bu_max: float = 60.0, out: Path = OUT):

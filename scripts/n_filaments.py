@@ -31,6 +31,7 @@ from bundling_pde.scene import Scene
 OUT = Path(__file__).parents[1] / "output"
 ASYMMETRIC = Scene([[0, -0.5], [0, 2.5], [0, 0.5]], 30.0)
 PAIRS = [(0, 2), (0, 1), (1, 2)]  # closest pair first
+QUICK = {"grid_points": 48, "t_end": 0.15}  # test resolution (tests/test_scripts.py)
 
 
 def first_times(scene, t_end, grid_points, snapshots):
@@ -63,7 +64,7 @@ def first_times(scene, t_end, grid_points, snapshots):
     return run, snaps, events
 
 
-def main(grid_points: int = 128, out: Path = OUT) -> dict:
+def main(grid_points: int = 128, t_end: float = 3.0, out: Path = OUT) -> dict:
     """Draw Figs. 10 and 11; return the crossing and bundling times."""
     cases = {
         "N = 3": Scene.ring(3, 60.0, ring_number=True),
@@ -74,7 +75,7 @@ def main(grid_points: int = 128, out: Path = OUT) -> dict:
     fig = plt.figure(figsize=(13, 10))
     results = {}
     for row, (name, scene) in enumerate(cases.items()):
-        run, snaps, events = first_times(scene, 3.0, grid_points, snapshots)
+        run, snaps, events = first_times(scene, t_end, grid_points, snapshots)
         results[name] = {"events": events, "final": run.summary(), "t": run.t}
         frames = snaps + [(run.t, run.positions)]
         for k, (t, pos) in enumerate(frames):

@@ -25,6 +25,12 @@ from bundling_pde.run import solve_scene
 from bundling_pde.scene import Scene
 
 OUT = Path(__file__).parents[1] / "output"
+QUICK = {
+    "grid_points": 32,
+    "cycles": 1,
+    "run_time": 0.3,
+    "tumble_time": 0.1,
+}  # test resolution (tests/test_scripts.py)
 
 
 def main(

@@ -17,6 +17,7 @@ from bundling_pde.analysis import tip_model_bundling_number, tip_model_critical
 from bundling_pde.plotting import save_figure
 
 OUT = Path(__file__).parents[1] / "output"
+QUICK = {"num": 100}  # test resolution (tests/test_scripts.py)
 
 
 def main(num: int = 400, out: Path = OUT) -> dict:

@@ -23,6 +23,7 @@ OUT = Path(__file__).parents[1] / "output"
 DYNAMICS = (2.0, 30.0, 60.0)
 STEADY = (2.0, 10.0, 30.0, 45.0, 60.0)
 SNAPSHOTS = (0.01, 0.03, 0.1)
+QUICK = {"grid_points": 64, "t_end": 1.0}  # test resolution (tests/test_scripts.py)
 
 
 def run(bu: float, t_end: float, grid_points: int):

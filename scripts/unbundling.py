@@ -36,6 +36,7 @@ CASES = {  # name: (N, Bu, reversed filaments, 0-based)
     "N=6 two every-other": (6, 40.0, [0, 2]),
     "N=6 two opposite": (6, 40.0, [0, 3]),
 }
+QUICK = {"grid_points": 128, "cases": ("N=2",), "t_end": 0.6}  # tests/test_scripts.py
 
 
 def max_winding(eq, state, pairs) -> float:
@@ -62,14 +63,17 @@ def timed_run(scene, t_end, grid_points, pairs, state=None):
     return run, np.array(record)
 
 
-def main(grid_points: int = 128, out: Path = OUT) -> dict:
+def main(
+    grid_points: int = 128, cases=tuple(CASES), t_end: float = 5.0, out: Path = OUT
+) -> dict:
     """Bundle, reverse, time both; draw the final shapes. Returns the times."""
     results = {}
-    fig = plt.figure(figsize=(3 * len(CASES), 3.3))
-    for k, (name, (num, bu, reversed_ids)) in enumerate(CASES.items()):
+    fig = plt.figure(figsize=(3 * len(cases), 3.3))
+    for k, name in enumerate(cases):
+        num, bu, reversed_ids = CASES[name]
         scene = Scene.ring(num, bu)
         pairs = [(i, j) for i in range(num) for j in range(i + 1, num)]
-        bundle, rec = timed_run(scene, 5.0, grid_points, pairs)
+        bundle, rec = timed_run(scene, t_end, grid_points, pairs)
         t_bundle = rec[np.argmax(rec[:, 1] >= 3), 0]
         start = bundle.eq.expand(bundle.state) if num > 1 else bundle.state
         signs = np.ones(num)
@@ -77,7 +81,7 @@ def main(grid_points: int = 128, out: Path = OUT) -> dict:
         flipped = scene.with_bundling_number(bu * signs)
         # unbundled: every reversed filament has left every co-rotating one
         mixed = [(i, j) for i, j in pairs if signs[i] != signs[j]]
-        unbundle, rec = timed_run(flipped, 5.0, grid_points, mixed, state=start)
+        unbundle, rec = timed_run(flipped, t_end, grid_points, mixed, state=start)
         unbundled = rec[:, 1] < 3
         t_unbundle = rec[np.argmax(unbundled), 0] if unbundled.any() else np.inf
         results[name] = {
@@ -85,7 +89,7 @@ def main(grid_points: int = 128, out: Path = OUT) -> dict:
             "t_unbundle": float(t_unbundle),
             "final": unbundle.summary(),
         }
-        ax = fig.add_subplot(1, len(CASES), k + 1, projection="3d")
+        ax = fig.add_subplot(1, len(cases), k + 1, projection="3d")
         plot_shapes_3d(unbundle.positions, ax, title=f"{name}: reversed {reversed_ids}")
     save_figure(fig, out / "unbundling.png")
     return results

@@ -1,0 +1,422 @@
+r"""Playback of stored runs: 3D snapshots, E_b(t), a distance kymograph and a movie.
+
+Works on any HDF5 file written through :func:`~bundling_pde.storage.run_storage`,
+i.e. by ``bundling-pde run --out FILE.h5`` or by ``solve_scene(storage_path=...)`` in a
+script. The kymograph shows the in-plane distance between filaments,
+
+.. math::
+    d(s, t) = \min_{i < j} |\mathbf{r}_i(s, t) - \mathbf{r}_j(s, t)|,
+
+(or one chosen pair), in units of :math:`h_0`; contact is at :math:`d = 2a/h_0 =
+2\epsilon_a/\epsilon_h`. The movie is an mp4 written with the ffmpeg that ships with
+``imageio-ffmpeg``, or a GIF (Pillow) when that package is missing.
+
+Command line::
+
+    bundling-pde play run.h5              # pictures into run_play/
+    bundling-pde play run.h5 --movie --out pictures/
+
+.. autosummary::
+   :nosignatures:
+
+   play
+   kymograph_data
+   plot_kymograph
+   plot_snapshots
+   write_movie
+   cli_play
+"""
+
+from __future__ import annotations
+
+import time
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from .diagnostics import classify_regime, min_distance, pair_distances
+from .plotting import (
+    COLORS,
+    plot_bending_energy,
+    plot_shapes_3d,
+    plt,  # pyplot, after plotting chose the headless backend
+    save_figure,
+)
+from .storage import StoredRun, load_run
+
+MAX_FRAMES = 60
+"""int: default largest number of movie frames"""
+SNAPSHOTS = 4
+"""int: default number of 3D snapshots"""
+
+
+def open_run(run_file: str | Path | StoredRun) -> StoredRun:
+    """The stored run in `run_file` (a path, or an already loaded run).
+
+    Raises:
+        ValueError: if the file is missing or was not written by bundling_pde
+    """
+    if isinstance(run_file, StoredRun):
+        return run_file
+    path = Path(run_file)
+    stored = load_run(path)
+    if len(stored.times) == 0:
+        raise ValueError(f"run file {path} holds no stored states")
+    return stored
+
+
+def kymograph_data(
+    stored: StoredRun, *, pair: tuple[int, int] | None = None
+) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Distance d(s, t) between filaments at every stored time.
+
+    Args:
+        stored (:class:`~bundling_pde.storage.StoredRun`): the run
+        pair (tuple): the filaments (i, j), 0-based; `None` takes the smallest
+            distance over all pairs at each s
+
+    Returns:
+        times (T,), arclength s (n,) and distances (T, n) in units of h0
+    """
+    nf = stored.positions.shape[1]
+    if nf < 2:
+        raise ValueError("a kymograph needs at least two filaments, the run has 1")
+    if pair is not None:
+        i, j = sorted(int(k) for k in pair)
+        if not (0 <= i < j < nf):
+            raise ValueError(
+                f"pair must be two different filaments in 0..{nf - 1}, got {pair}"
+            )
+    d = []
+    for pos in stored.positions:
+        dists = pair_distances(pos)
+        d.append(dists[(i, j)] if pair is not None else np.min(list(dists.values()), 0))
+    return stored.times, stored.arclength, np.array(d)
+
+
+def plot_kymograph(
+    stored: StoredRun,
+    ax=None,
+    *,
+    pair: tuple[int, int] | None = None,
+    log_time: bool | None = None,
+    colorbar: bool = True,
+):
+    """Draw d(s, t) as a colour map (log scale) over time and arclength.
+
+    Args:
+        stored (:class:`~bundling_pde.storage.StoredRun`): the run
+        ax: a matplotlib axis (created if omitted)
+        pair (tuple): see :func:`kymograph_data`
+        log_time (bool): logarithmic time axis (leaves out t = 0); `None` chooses
+            it when the positive stored times span more than a decade
+        colorbar (bool): add a colour bar with the contact distance marked
+    """
+    from matplotlib.colors import LogNorm
+
+    if ax is None:
+        ax = plt.figure().add_subplot()
+    times, s, d = kymograph_data(stored, pair=pair)
+    if log_time is None:
+        positive = times[times > 0]
+        log_time = len(positive) > 1 and positive[0] < positive[-1] / 10
+    if log_time:
+        keep = times > 0
+        times, d = times[keep], d[keep]
+    contact = 2 * stored.scene.filament_radius
+    low = max(min(float(d.min()), contact), contact / 4)  # contact is on the bar
+    mesh = ax.pcolormesh(
+        times,
+        s,
+        d.T,
+        shading="nearest",
+        norm=LogNorm(vmin=low, vmax=max(float(d.max()), 1.01 * low)),
+        cmap="viridis",
+    )
+    if log_time:
+        ax.set_xscale("log")
+    ax.set_xlabel("t / T_b")
+    ax.set_ylabel("s / L")
+    name = (
+        "min over pairs" if pair is None else f"filaments {pair[0] + 1}, {pair[1] + 1}"
+    )
+    ax.set_title(f"distance d(s, t) / h0 ({name})", fontsize=9)
+    if colorbar:
+        bar = ax.figure.colorbar(mesh, ax=ax)
+        bar.ax.axhline(contact, color="w", lw=2)
+        bar.set_label(f"d / h0 (white: contact 2a = {contact:g})")
+    return ax
+
+
+def _snapshot_indices(stored: StoredRun, times, count: int = SNAPSHOTS) -> np.ndarray:
+    """Indices of the stored times nearest to `times` (default: log-spaced)."""
+    t = stored.times
+    if times is None:
+        t_end = t[-1]
+        positive = t[t > 0]
+        if len(positive) == 0 or t_end <= 0:
+            return np.array([len(t) - 1])
+        start = max(positive[0], t_end / 100)
+        times = np.geomspace(start, t_end, count) if start < t_end else [t_end]
+    times = np.atleast_1d(np.asarray(times, dtype=float))
+    if times.size == 0 or not np.all(np.isfinite(times)):
+        raise ValueError(f"times must be finite stored times, got {times}")
+    span = 1e-9 + 1e-6 * abs(t[-1])
+    if times.min() < t[0] - span or times.max() > t[-1] + span:
+        raise ValueError(
+            f"times must lie in the stored range [{t[0]:g}, {t[-1]:g}], got {times}"
+        )
+    return np.unique([int(np.argmin(np.abs(t - x))) for x in times])
+
+
+def _limits(positions: np.ndarray) -> tuple[tuple[float, float], tuple[float, float]]:
+    """Square x and y limits holding every filament at every time."""
+    x, y = positions[..., 0, :], positions[..., 1, :]
+    cx, cy = (x.max() + x.min()) / 2, (y.max() + y.min()) / 2
+    half = 0.55 * max(x.max() - x.min(), y.max() - y.min(), 1e-3)
+    return (cx - half, cx + half), (cy - half, cy + half)
+
+
+def plot_snapshots(stored: StoredRun, fig=None, *, times=None):
+    """3D shapes at a few stored times (default: four, log-spaced up to the end).
+
+    Args:
+        stored (:class:`~bundling_pde.storage.StoredRun`): the run
+        fig: a matplotlib figure (created if omitted)
+        times: the times to show (the nearest stored ones are drawn)
+
+    Returns:
+        the figure and the times drawn
+    """
+    picks = _snapshot_indices(stored, times)
+    if fig is None:
+        fig = plt.figure(figsize=(3.2 * len(picks), 3.4))
+    xlim, ylim = _limits(stored.positions)
+    for k, i in enumerate(picks):
+        ax = fig.add_subplot(1, len(picks), k + 1, projection="3d")
+        plot_shapes_3d(stored.positions[i], ax, title=f"t = {stored.times[i]:.3g}")
+        ax.set(xlim=xlim, ylim=ylim)
+        ax.set_box_aspect(None, zoom=0.85)
+    return fig, stored.times[picks]
+
+
+def _frame_indices(
+    stored: StoredRun, max_frames: int, spacing: str = "change"
+) -> np.ndarray:
+    """Indices of the stored states shown in the movie (first and last included).
+
+    ``"time"`` spreads them evenly in time; ``"change"`` evenly in the accumulated
+    change of shape (sum of the rms displacement between stored states), topped up
+    with evenly timed states, so a run that settles early still shows its motion.
+    """
+    num = len(stored.times)
+    if spacing not in ("change", "time"):
+        raise ValueError(f"spacing must be 'change' or 'time', got {spacing!r}")
+    count = min(num, max_frames)
+
+    def evenly(m):
+        return np.unique(np.linspace(0, num - 1, m).round().astype(int))
+
+    if spacing == "time" or num < 2:
+        return evenly(count)
+    steps = np.sqrt(np.mean(np.diff(stored.positions, axis=0) ** 2, axis=(1, 2, 3)))
+    progress = np.concatenate([[0], np.cumsum(steps)])
+    if progress[-1] == 0:
+        return evenly(count)
+    targets = np.linspace(0, progress[-1], count)
+    picks = np.unique(np.searchsorted(progress, targets).clip(0, num - 1))
+    for m in range(count - len(picks), num + 1):  # top up with evenly timed states
+        both = np.union1d(picks, evenly(m))
+        if len(both) >= count:
+            added = np.setdiff1d(both, picks)
+            excess = len(both) - count  # drop that many of the added, spread out
+            drop = added[np.linspace(0, len(added) - 1, excess).round().astype(int)]
+            return np.setdiff1d(both, drop[:excess]) if excess else both
+    return picks
+
+
+def write_movie(
+    stored: StoredRun | str | Path,
+    path: str | Path,
+    *,
+    fps: int = 12,
+    max_frames: int = MAX_FRAMES,
+    dpi: int = 80,
+    spacing: str = "change",
+) -> Path:
+    """Write a movie of the filaments moving: 3D view and view from above (x, y).
+
+    Frames are stored states (at most `max_frames`), spread over the run evenly in
+    the change of shape (``spacing="change"``, so fast early motion is not skipped)
+    or in time (``"time"``); each is labelled with its time. The movie is an mp4
+    (H.264) through the ffmpeg of ``imageio-ffmpeg``; without that package it is a
+    GIF at `path` with the suffix ``.gif``.
+
+    Args:
+        stored: a :class:`~bundling_pde.storage.StoredRun` or its file
+        path: the movie file (``.mp4``)
+        fps (int): frames per second
+        max_frames (int): largest number of frames
+        dpi (int): resolution of the frames
+        spacing (str): ``"change"`` or ``"time"``, see above
+
+    Returns:
+        :class:`~pathlib.Path`: the file written (``.mp4`` or ``.gif``)
+    """
+    import matplotlib
+    from matplotlib import animation
+
+    if not (isinstance(fps, int | np.integer) and fps >= 1):
+        raise ValueError(f"fps must be an integer >= 1, got {fps}")
+    if not (isinstance(max_frames, int | np.integer) and max_frames >= 1):
+        raise ValueError(f"max_frames must be an integer >= 1, got {max_frames}")
+    opened = not isinstance(stored, StoredRun)
+    stored = open_run(stored)
+    if opened:
+        stored.storage.close()  # positions are in memory
+    frames = _frame_indices(stored, max_frames, spacing)
+    path = Path(path)
+    try:
+        import imageio_ffmpeg
+
+        ffmpeg = imageio_ffmpeg.get_ffmpeg_exe()
+    except (ImportError, RuntimeError):
+        ffmpeg = None
+    if ffmpeg is None:
+        path = path.with_suffix(".gif")
+        writer = animation.PillowWriter(fps=fps)
+    else:
+        path = path.with_suffix(".mp4")
+        writer = animation.FFMpegWriter(
+            fps=fps, codec="libx264", extra_args=["-pix_fmt", "yuv420p"]
+        )
+    path.parent.mkdir(parents=True, exist_ok=True)
+
+    xlim, ylim = _limits(stored.positions)
+    s = stored.arclength
+    fig = plt.figure(figsize=(8, 4))
+    ax3d = fig.add_axes((0.0, 0.02, 0.55, 0.92), projection="3d")
+    ax2d = fig.add_axes((0.64, 0.14, 0.33, 0.74))
+    first = stored.positions[frames[0]]
+    plot_shapes_3d(first, ax3d)
+    ax3d.set(xlim=xlim, ylim=ylim)
+    ax3d.set_box_aspect(None, zoom=0.9)
+    lines3d = ax3d.lines[: len(first)]
+    lines2d, tips = [], []
+    for k, (x, y) in enumerate(first):
+        color = COLORS[k % len(COLORS)]
+        lines2d.append(ax2d.plot(x, y, color=color, lw=1.5)[0])
+        ax2d.plot(x[0], y[0], "o", color=color, ms=4)  # base (clamped)
+        tips.append(ax2d.plot(x[-1], y[-1], "s", color=color, ms=4)[0])
+    ax2d.set(xlim=xlim, ylim=ylim, aspect="equal", xlabel="x / h0", ylabel="y / h0")
+    ax2d.set_title("from above (o base, square tip)", fontsize=9)
+
+    def draw(i):
+        for k, (x, y) in enumerate(stored.positions[i]):
+            lines3d[k].set_data_3d(x, y, s)
+            lines2d[k].set_data(x, y)
+            tips[k].set_data([x[-1]], [y[-1]])
+        ax3d.set_title(f"t = {stored.times[i]:.3g} T_b", fontsize=9)
+
+    rc = {"animation.ffmpeg_path": ffmpeg} if ffmpeg else {}
+    try:  # the writer directly: FuncAnimation.save would draw every frame twice
+        with matplotlib.rc_context(rc), writer.saving(fig, path, dpi):
+            for i in frames:
+                draw(i)
+                writer.grab_frame()
+    finally:
+        plt.close(fig)
+    return path
+
+
+def default_out_dir(run_file: str | Path) -> Path:
+    """The folder beside `run_file` for its pictures: ``FILE_play/``."""
+    path = Path(run_file)
+    return path.with_name(f"{path.stem}_play")
+
+
+def play(
+    run_file: str | Path,
+    out_dir: str | Path | None = None,
+    *,
+    movie: bool = False,
+    times=None,
+    pair: tuple[int, int] | None = None,
+    max_frames: int = MAX_FRAMES,
+) -> dict[str, Any]:
+    """Draw a stored run: snapshots, E_b(t), the kymograph and (optionally) a movie.
+
+    Writes ``snapshots.png``, ``bending_energy.png``, ``kymograph.png`` (two or more
+    filaments) and ``movie.mp4`` (or ``movie.gif``) into `out_dir`.
+
+    Args:
+        run_file: HDF5 file written by ``bundling-pde run`` or ``solve_scene`` (or
+            a :class:`~bundling_pde.storage.StoredRun`)
+        out_dir: folder for the pictures (default :func:`default_out_dir`)
+        movie (bool): also write the movie
+        times: times of the 3D snapshots (default four, log-spaced)
+        pair (tuple): filaments of the kymograph (default: closest pair at each s)
+        max_frames (int): largest number of movie frames
+
+    Returns:
+        dict: JSON-ready: ``files`` written, ``times`` (first, last, number stored),
+        ``snapshot_times``, ``bending_energy_final`` (per filament),
+        ``min_distance_final``, ``regime_final``, ``movie_frames`` and
+        ``movie_seconds`` (wall time to write it)
+    """
+    opened = not isinstance(run_file, StoredRun)
+    stored = open_run(run_file)
+    source = Path(stored.storage.filename)
+    out_dir = Path(out_dir) if out_dir is not None else default_out_dir(source)
+    files = {}
+
+    fig, shown = plot_snapshots(stored, times=times)
+    files["snapshots"] = save_figure(fig, out_dir / "snapshots.png")
+
+    energy = stored.bending_energy
+    fig, ax = plt.subplots(figsize=(5, 3.5))
+    plot_bending_energy(stored.times, energy, ax)
+    ax.legend(fontsize=7)
+    files["bending_energy"] = save_figure(fig, out_dir / "bending_energy.png")
+
+    num = stored.positions.shape[1]
+    if num >= 2:
+        fig, ax = plt.subplots(figsize=(6, 3.5))
+        plot_kymograph(stored, ax, pair=pair)
+        files["kymograph"] = save_figure(fig, out_dir / "kymograph.png")
+
+    result: dict[str, Any] = {}
+    if movie:
+        start = time.perf_counter()
+        files["movie"] = write_movie(
+            stored, out_dir / "movie.mp4", max_frames=max_frames
+        )
+        result["movie_seconds"] = round(time.perf_counter() - start, 3)
+        result["movie_frames"] = len(_frame_indices(stored, max_frames))
+
+    final = stored.positions[-1]
+    result = {
+        "run_file": str(source),
+        "out": str(out_dir),
+        "files": {k: str(v) for k, v in files.items()},
+        "times": {
+            "first": float(stored.times[0]),
+            "last": float(stored.times[-1]),
+            "stored": len(stored.times),
+        },
+        "snapshot_times": [float(t) for t in shown],
+        "num_filaments": int(num),
+        "grid_points": int(final.shape[-1]),
+        "bending_energy_final": [float(e) for e in energy[-1]],
+        "min_distance_final": min_distance(final) if num >= 2 else None,
+        "regime_final": classify_regime(final),
+    } | result
+    if opened:
+        stored.storage.close()
+    return result
+
+
+def cli_play(args) -> dict[str, Any]:
+    """``bundling-pde play``: `args.run_file`, `args.out` (folder), `args.movie`."""
+    return play(args.run_file, args.out, movie=bool(args.movie))

@@ -1,0 +1,137 @@
+"""Every script under ``scripts/`` runs, at reduced resolution, into a tmp folder.
+
+Convention for scripts (checked here): the work happens in ``main(...)``, called
+only under ``if __name__ == "__main__":``; ``main`` takes the keyword ``out`` (the
+output folder) and returns its result; the module defines ``QUICK``, a dict of
+keyword arguments of ``main`` for test resolution (a few seconds on one core, e.g.
+``QUICK = {"grid_points": 32, "t_end": 1.0}``) at which its physical result still
+holds. The test calls ``main(out=tmp_path, **QUICK)``. ``CALLS`` below stands in for
+``QUICK`` of scripts that do not define it yet; ``CHECKS`` holds one physical fact
+per script, checked on what ``main`` returns (a script without an entry is only
+required to write a picture).
+"""
+
+from __future__ import annotations
+
+import importlib.util
+import inspect
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+SCRIPTS = Path(__file__).parents[1] / "scripts"
+TESTED_ELSEWHERE = {"experiments": "tests/test_dimensional.py::test_experiments_script"}
+CALLS: dict[str, dict] = {}  # QUICK of scripts that do not define it yet
+
+
+def check_default_scene(result, out):
+    """Bu = 30 from straight: the steady crossing, E_b ~ Bu, stored and drawn."""
+    from bundling_pde.storage import load_run
+
+    assert result["regime"] == "crossing"
+    assert 25 < result["bending_energy"][0] < 40
+    stored = load_run(out / "default_scene.h5")
+    assert stored.bending_energy[-1] == pytest.approx(result["bending_energy"])
+
+
+def check_two_filaments(result, out):
+    """Fig. 7: bent at Bu = 2, crossing at 10 and 30, bundled at 45 and 60."""
+    regimes = {bu: r["regime"] for bu, r in result.items()}
+    assert regimes == {
+        2.0: "bent",
+        10.0: "crossing",
+        30.0: "crossing",
+        45.0: "bundled",
+        60.0: "bundled",
+    }
+    energy = [result[bu]["bending_energy"][0] for bu in sorted(result)]
+    assert np.all(np.diff(energy) > 0)  # E_b grows with Bu across the regimes
+    assert (out / "two_filaments_dynamics.png").is_file()
+
+
+def check_playback_demo(result, out):
+    """Bu = 60 bundles; the movie and pictures come from the stored file."""
+    assert result["regime_final"] == "bundled"
+    assert result["bending_energy_final"][0] > 500  # bundled: E_b >> Bu
+    assert result["min_distance_final"] < 0.1
+    assert result["movie_frames"] == 8
+    assert set(result["files"]) == {"snapshots", "bending_energy", "kymograph", "movie"}
+    assert all(
+        Path(f).parent == out / "playback_demo_play" for f in result["files"].values()
+    )
+
+
+def check_unbundling(result, out):
+    """N = 2 at Bu = 50: reversing one motor unwraps far faster than bundling."""
+    r = result["N=2"]
+    assert 0 < r["t_unbundle"] < r["t_bundle"] / 5
+
+
+CHECKS = {
+    "unbundling": check_unbundling,
+    "default_scene": check_default_scene,
+    "two_filaments": check_two_filaments,
+    "playback_demo": check_playback_demo,
+}
+
+
+def load_script(path: Path):
+    """Import a script by path (its ``__main__`` block does not run)."""
+    spec = importlib.util.spec_from_file_location(f"script_{path.stem}", path)
+    module = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(module)
+    return module
+
+
+def quick_arguments(name: str, module) -> dict | None:
+    """The test-resolution arguments of a script: its QUICK, else CALLS[name]."""
+    quick = getattr(module, "QUICK", None)
+    if quick is None:
+        quick = CALLS.get(name)
+    return None if quick is None else dict(quick)
+
+
+def script_paths():
+    return sorted(p for p in SCRIPTS.glob("*.py") if not p.name.startswith("_"))
+
+
+@pytest.mark.parametrize("path", script_paths(), ids=lambda p: p.stem)
+def test_script_follows_convention(path):
+    """A guarded ``main`` taking ``out``, and QUICK arguments it accepts."""
+    assert 'if __name__ == "__main__":' in path.read_text(), (
+        f"{path.name}: put the work behind if __name__ == '__main__'"
+    )
+    module = load_script(path)
+    main = getattr(module, "main", None)
+    assert callable(main), f"{path.name} has no main(...)"
+    params = inspect.signature(main).parameters
+    assert "out" in params, f"{path.name}: main must accept the keyword `out`"
+    if path.stem in TESTED_ELSEWHERE:
+        return
+    quick = quick_arguments(path.stem, module)
+    assert quick is not None, (
+        f"{path.name}: define QUICK = {{...}}, the keyword arguments of main for "
+        "test resolution (a few seconds), see tests/test_scripts.py"
+    )
+    assert set(quick) <= set(params) - {"out"}, (
+        f"{path.name}: QUICK names {sorted(set(quick) - set(params))}, not "
+        "arguments of main"
+    )
+
+
+@pytest.mark.parametrize("path", script_paths(), ids=lambda p: p.stem)
+def test_script_runs(path, tmp_path):
+    """Run ``main`` at reduced resolution into tmp_path; check its physical fact."""
+    name = path.stem
+    if name in TESTED_ELSEWHERE:
+        pytest.skip(f"run in {TESTED_ELSEWHERE[name]}")
+    module = load_script(path)
+    quick = quick_arguments(name, module)
+    if quick is None:  # reported by test_script_follows_convention
+        pytest.skip(f"{path.name} defines no QUICK arguments")
+    result = module.main(out=tmp_path, **quick)
+    pictures = [p for p in tmp_path.rglob("*") if p.suffix in {".png", ".mp4", ".gif"}]
+    assert pictures and all(p.stat().st_size > 0 for p in pictures)
+    if name in CHECKS:
+        CHECKS[name](result, tmp_path)
