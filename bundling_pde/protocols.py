@@ -43,7 +43,9 @@ class RotationProtocol:
         times = np.asarray(times, dtype=float)
         values = np.atleast_2d(np.asarray(values, dtype=float))
         if times.ndim != 1 or len(times) < 1 or times[0] != 0:
-            raise ValueError("times must be a sequence of switching times starting at 0")
+            raise ValueError(
+                "times must be a sequence of switching times starting at 0"
+            )
         if np.any(np.diff(times) <= 0):
             raise ValueError("times must increase strictly")
         if values.shape[0] != len(times):

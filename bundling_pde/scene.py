@@ -273,7 +273,8 @@ class Scene:
             bases, bus = _ring_from_dict(data["ring"])
             data = {k: v for k, v in data.items() if k != "ring"}
             data["filament"] = [
-                {"base": list(b), "bu": float(u)} for b, u in zip(bases, bus, strict=True)
+                {"base": list(b), "bu": float(u)}
+                for b, u in zip(bases, bus, strict=True)
             ]
         filaments = data.get("filament")
         if not isinstance(filaments, list) or not filaments:
