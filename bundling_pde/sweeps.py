@@ -185,6 +185,7 @@ def sweep(
     t_max: float = 50.0,
     tol: float = 1e-5,
     rtol: float = 1e-4,
+    progress: bool = False,
 ) -> Sweep:
     """Steady states along `bu_values`, each run started from the previous one.
 
@@ -198,6 +199,7 @@ def sweep(
             recorded with ``steady = False``)
         tol (float): residual max |dr/dt| of a steady state
         rtol (float): relative tolerance of the time stepper
+        progress (bool): show a progress bar over the Bu values (tqdm)
 
     Returns:
         :class:`Sweep`
@@ -214,7 +216,12 @@ def sweep(
         eq = make_pde(scene)
         current = eq.get_initial_state(grid_points)
         current.data[:] = np.asarray(state).reshape(current.data.shape)
-    for bu in bu_values:
+    values = bu_values
+    if progress:
+        from tqdm.auto import tqdm
+
+        values = tqdm(bu_values, desc="sweep", unit="Bu")
+    for bu in values:
         sc = scene.with_bundling_number(bu)
         run = _relax(
             sc, current, grid_points=grid_points, t_max=t_max, tol=tol, rtol=rtol
