@@ -32,6 +32,7 @@ import numpy as np
 from pde import CartesianGrid, FieldCollection, PDEBase, ScalarField
 from scipy import sparse
 
+from . import guards
 from . import interactions as ia
 from .assembly import PatternAssembler
 from .operators import clamped_free_operators
@@ -257,6 +258,61 @@ class BundlingPDE(PDEBase):
             return sparse.csc_matrix(self.jacobian(y.reshape(shape), t))
 
         return jac
+
+    # -- guard rails (see :mod:`bundling_pde.guards`) ---------------------------------
+    check_guards: bool = True
+    """bool: check finiteness, contact and crossing after every step"""
+
+    def make_post_step_hook(self, state: FieldCollection, backend="numpy"):
+        """py-pde's post-step hook: the guard rails of :mod:`bundling_pde.guards`.
+
+        The hook raises :class:`~bundling_pde.guards.IllPosedError` (a
+        :class:`RuntimeError`) when the state holds NaN/Inf, when two filaments are
+        closer than one radius (the bending coefficient is negative), or when they
+        passed through each other since the last step. It is plain numpy: on the
+        numba backend (which would compile it) it is not offered, so py-pde runs
+        without guards there; :class:`~bundling_pde.solver.RosenbrockSolver` on the
+        numpy backend, and py-pde's explicit and implicit solvers on the numpy
+        backend, call it after every accepted step. SciPy's solvers do not call it.
+
+        Raises:
+            NotImplementedError: for the numba backend or with ``check_guards`` off
+        """
+        if not self.check_guards or getattr(backend, "name", backend) == "numba":
+            raise NotImplementedError("guards run on the numpy backend only")
+        self._check_state(state)
+        scene = self.scene
+        labels = scene.labels
+        nf = scene.num_filaments
+
+        def post_step_hook(state_data, t, post_step_data):
+            pos = np.asarray(state_data).reshape(nf, 2, -1)
+            sep = guards.check_positions(
+                pos,
+                t,
+                scene.eps_a,
+                scene.eps_h,
+                previous=post_step_data,
+                labels=labels,
+                data=state_data,
+            )
+            return state_data, sep
+
+        initial = guards.separations(self.filament_positions(state))
+        return post_step_hook, initial
+
+    def describe_instability(self, state_data: np.ndarray, t: float) -> str:
+        """One line on where the state went wrong (non-finite entries, closest pair);
+        used by :class:`~bundling_pde.solver.RosenbrockSolver` on step collapse."""
+        pos = np.asarray(state_data).reshape(self.scene.num_filaments, 2, -1)
+        return guards.describe_positions(
+            pos,
+            t,
+            self.scene.eps_a,
+            self.scene.eps_h,
+            labels=self.scene.labels,
+            data=state_data,
+        )
 
     # -- diagnostics -----------------------------------------------------------------
     def bending_energy(self, state: FieldCollection) -> np.ndarray:

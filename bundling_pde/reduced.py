@@ -37,6 +37,7 @@ import numpy as np
 from pde import CartesianGrid, FieldCollection, PDEBase, ScalarField
 from scipy import sparse
 
+from . import guards
 from . import interactions as ia
 from .assembly import PatternAssembler
 from .model import bending_energy, make_grid
@@ -207,6 +208,52 @@ class RingPDE(PDEBase):
             return sparse.csc_matrix(self.jacobian(y.reshape(shape), t))
 
         return jac
+
+    check_guards: bool = True
+    """bool: check finiteness, contact and crossing after every step"""
+
+    def _positions_of(self, state_data: np.ndarray) -> np.ndarray:
+        r = np.asarray(state_data).reshape(2, -1)
+        theta = 2 * np.pi * np.arange(self.num_filaments) / self.num_filaments
+        c, s = np.cos(theta)[:, None], np.sin(theta)[:, None]
+        return np.stack([c * r[0] - s * r[1], s * r[0] + c * r[1]], axis=1)
+
+    def make_post_step_hook(self, state: FieldCollection, backend="numpy"):
+        """py-pde's post-step hook: the guard rails of :mod:`bundling_pde.guards`
+        applied to the expanded ring (see
+        :meth:`~bundling_pde.model.BundlingPDE.make_post_step_hook`).
+
+        Raises:
+            NotImplementedError: for the numba backend or with ``check_guards`` off
+        """
+        if not self.check_guards or getattr(backend, "name", backend) == "numba":
+            raise NotImplementedError("guards run on the numpy backend only")
+        scene = self.scene
+
+        def post_step_hook(state_data, t, post_step_data):
+            sep = guards.check_positions(
+                self._positions_of(state_data),
+                t,
+                scene.eps_a,
+                scene.eps_h,
+                previous=post_step_data,
+                labels=["x1", "y1"],
+                data=state_data,
+            )
+            return state_data, sep
+
+        return post_step_hook, guards.separations(self._positions_of(state.data))
+
+    def describe_instability(self, state_data: np.ndarray, t: float) -> str:
+        """One line on where the state went wrong (non-finite entries, closest pair)."""
+        return guards.describe_positions(
+            self._positions_of(state_data),
+            t,
+            self.scene.eps_a,
+            self.scene.eps_h,
+            labels=["x1", "y1"],
+            data=state_data,
+        )
 
     def bending_energy(self, state: FieldCollection) -> np.ndarray:
         r"""Bending energy :math:`\int_0^1 |\partial_s^2\mathbf{r}|^2 ds` of each of the

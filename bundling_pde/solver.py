@@ -214,6 +214,12 @@ class RosenbrockSolver(SolverBase):
                 with np.errstate(over="ignore", invalid="ignore", divide="ignore"):
                     y_new, err = step(y, t, tau)
                 if not (np.isfinite(err) and np.all(np.isfinite(y_new))):
+                    if not self.adaptive:  # fixed steps: never shrink silently
+                        field.data[:] = y.reshape(shape)
+                        raise SolverInstability(
+                            f"fixed step dt={tau:.3g} gave a non-finite state at "
+                            f"t={t:.6g}; use a smaller dt or adaptive steps"
+                        )
                     err = math.inf
                 elif not self.adaptive:
                     err = min(err, 1.0)  # fixed steps: accept every finite step
