@@ -17,6 +17,7 @@ import argparse
 import time
 
 import numpy as np
+from budget import OutOfBudget, limit
 from scipy.integrate import solve_ivp
 
 from bundling_pde.diagnostics import classify_regime, min_distance
@@ -27,26 +28,6 @@ from bundling_pde.steady import newton_steady_state
 
 T_END = {2.0: 8.0, 30.0: 3.0, 60.0: 3.0}
 BACKEND = "numpy"  # our numpy rate on raw arrays, like the SciPy routes
-
-
-class OutOfBudget(Exception):
-    pass
-
-
-def budgeted(eq, budget):
-    """Make eq's numpy rate raise OutOfBudget (recording t) once `budget` s passed."""
-    start = time.perf_counter()
-    rate = eq.rate_array
-    eq.reached = 0.0
-
-    def limited(data, t):
-        if time.perf_counter() - start > budget:
-            raise OutOfBudget
-        eq.reached = max(eq.reached, t)
-        return rate(data, t)
-
-    eq.rate_array = limited
-    return eq
 
 
 def route_ours(scene, n, t_end, budget):
@@ -66,7 +47,8 @@ def route_ours(scene, n, t_end, budget):
 
 
 def route_pypde_scipy(scene, n, t_end, budget):
-    eq = budgeted(make_pde(scene), budget)
+    eq = make_pde(scene)
+    spent = limit(eq, budget)
     state = eq.get_initial_state(n)
     try:
         out = eq.solve(
@@ -80,12 +62,13 @@ def route_pypde_scipy(scene, n, t_end, budget):
             atol=1e-8,
         )
     except OutOfBudget:
-        return eq, None, eq.reached
+        return eq, None, spent.reached
     return eq, out.data, t_end
 
 
 def route_scipy_jac(scene, n, t_end, budget, method="BDF"):
-    eq = budgeted(make_pde(scene), budget)
+    eq = make_pde(scene)
+    spent = limit(eq, budget)
     state = eq.get_initial_state(n)
     shape = state.data.shape
     jac = eq.make_scipy_jacobian(state)
@@ -101,7 +84,7 @@ def route_scipy_jac(scene, n, t_end, budget, method="BDF"):
             t_eval=[t_end],
         )
     except OutOfBudget:
-        return eq, None, eq.reached
+        return eq, None, spent.reached
     return eq, sol.y[:, -1].reshape(shape), t_end
 
 

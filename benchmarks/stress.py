@@ -23,6 +23,7 @@ import warnings
 from pathlib import Path
 
 import numpy as np
+from budget import OutOfBudget, limit
 
 from bundling_pde import solver as _solver  # noqa: F401  (registers "rosenbrock")
 from bundling_pde.guards import IllPosedError
@@ -68,10 +69,6 @@ def solvers(n: int) -> dict[str, tuple[str, dict]]:
     }
 
 
-class OutOfBudget(BaseException):
-    """Not an Exception: py-pde's adaptive Euler swallows those as NaN."""
-
-
 def run_case(scene: Scene, n: int, solver: str, options: dict, budget: float) -> dict:
     eq = make_pde(scene)
     state = eq.get_initial_state(n)
@@ -82,22 +79,16 @@ def run_case(scene: Scene, n: int, solver: str, options: dict, budget: float) ->
     if solver == "scipy":
         opts.setdefault("rtol", 1e-4)
         opts.setdefault("atol", 1e-6)
-    rate, reached = eq.rate_array, [0.0]
-    start = time.perf_counter()
-
-    def limited(data, t=0):
-        if time.perf_counter() - start > budget:
-            raise OutOfBudget
-        reached[0] = max(reached[0], t)
-        return rate(data, t)
-
-    eq.rate_array = limited
+    rate, start = eq.rate_array, time.perf_counter()
+    spent = limit(eq, budget)
     try:
         res = eq.solve(
             state, T_END, dt=dt, solver=solver, backend="numpy", tracker=None, **opts
         )
     except OutOfBudget:
-        return dict(outcome="out of budget", detail=f"stable to t = {reached[0]:.2g}")
+        return dict(
+            outcome="out of budget", detail=f"stable to t = {spent.reached:.2g}"
+        )
     except IllPosedError as err:
         kind = "unstable" if "not finite" in str(err) else "stopped"
         return dict(outcome=kind, detail=_short(err))

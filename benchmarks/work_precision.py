@@ -26,6 +26,7 @@ import time
 from pathlib import Path
 
 import numpy as np
+from budget import OutOfBudget, limit
 
 from bundling_pde import solver as _solver  # noqa: F401  (registers "rosenbrock")
 from bundling_pde.operators import clamped_free_operators
@@ -43,10 +44,6 @@ NOMINAL_TIME = {
     "implicit": 1,
     "crank-nicolson": 2,
 }
-
-
-class OutOfBudget(BaseException):
-    """Not an Exception: py-pde's adaptive Euler swallows those as NaN."""
 
 
 def _settings(quick: bool) -> list[tuple[str, str, dict, tuple[int, ...]]]:
@@ -125,15 +122,7 @@ def run_cell(problem: str, solver: str, options: dict, n: int, budget: float):
     eq.check_guards = False  # time the solvers, not the guard rails
     state = eq.get_initial_state(n)
     opts = dict(options)
-    rate, start, reached = eq.rate_array, time.perf_counter(), [0.0]
-
-    def limited(data, t=0):
-        if time.perf_counter() - start > budget:
-            raise OutOfBudget
-        reached[0] = max(reached[0], t)
-        return rate(data, t)
-
-    eq.rate_array = limited
+    spent = limit(eq, budget)
     dt = opts.pop("dt_h4", None)
     if dt:  # fixed steps: a whole number of them, as py-pde rounds the count
         dt = t_end / math.ceil(t_end * n**4 / dt)
@@ -156,7 +145,7 @@ def run_cell(problem: str, solver: str, options: dict, n: int, budget: float):
             **opts,
         )
     except OutOfBudget:
-        return dict(wall=budget, status=f"out of budget at t = {reached[0]:.3g}")
+        return dict(wall=budget, status=f"out of budget at t = {spent.reached:.3g}")
     except Exception as err:  # a solver that fails says how
         msg = str(err).splitlines()[0][:60] if str(err) else type(err).__name__
         return dict(wall=time.perf_counter() - start, status=f"failed: {msg}")
