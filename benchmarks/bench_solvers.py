@@ -2,10 +2,11 @@
 
 Problem: the paper's symmetric pair on n = 128 points, from the straight start to the
 steady state. Each route integrates 0 <= t <= T in one go (one tracker interval, so
-py-pde's ScipySolver makes a single solve_ivp call) and is scored by wall time and by
-the tip error against the Newton steady state (Bu = 2) or against our own converged
-run (Bu = 30, 60). SciPy routes get a wall-time budget; a route that runs out reports
-how far in t it got.
+py-pde's ScipySolver makes a single solve_ivp call). Score: wall time, after a short
+warm-up run of the same route (one-time imports and operator set-up not counted), the
+best of three runs for a route that takes under 2 s; and the tip error against the
+Newton steady state (Bu = 2) or against our own converged run (Bu = 30, 60). SciPy
+routes get a wall-time budget; a route that runs out reports how far in t it got.
 
     python benchmarks/bench_solvers.py                # Bu = 2, 30, 60; budget 600 s
     python benchmarks/bench_solvers.py --bu 2 --budget 60
@@ -27,6 +28,7 @@ from bundling_pde.scene import Scene
 from bundling_pde.steady import newton_steady_state
 
 T_END = {2.0: 8.0, 30.0: 3.0, 60.0: 3.0}
+REPEATS = 3
 BACKEND = "numpy"  # our numpy rate on raw arrays, like the SciPy routes
 
 
@@ -108,9 +110,14 @@ def main(bus, n, budget):
         print(f"Bu = {bu:g}: integrate to t = {t_end}")
         times = {}
         for name, route in ROUTES.items():
-            start = time.perf_counter()
-            eq, data, reached = route(scene, n, t_end, budget)
-            wall = time.perf_counter() - start
+            route(scene, n, 1e-3, budget)  # warm-up: imports, operators, caches
+            wall = np.inf
+            for _ in range(REPEATS):  # best of a few runs of a fast route
+                start = time.perf_counter()
+                eq, data, reached = route(scene, n, t_end, budget)
+                wall = min(wall, time.perf_counter() - start)
+                if data is None or wall > 2:
+                    break
             if data is None:
                 print(
                     f"  {name:40s} out of budget after {wall:6.1f} s at t = "

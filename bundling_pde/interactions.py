@@ -27,7 +27,10 @@ r""":class:`numpy.ndarray`: the map :math:`\mathbf{v} \mapsto \mathbf{e}_z \time
 
 def cross_z(delta: np.ndarray) -> np.ndarray:
     r""":math:`\mathbf{e}_z \times \boldsymbol\Delta` for an array of shape (2, ...)."""
-    return np.stack([-delta[1], delta[0]])
+    out = np.empty_like(delta)
+    out[0] = -delta[1]
+    out[1] = delta[0]
+    return out
 
 
 def rotlet(delta: np.ndarray, d2: np.ndarray, bu) -> np.ndarray:

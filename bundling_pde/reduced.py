@@ -44,6 +44,9 @@ from .model import bending_energy, make_grid
 from .operators import clamped_free_operators
 from .scene import Scene
 
+_BLOCKS = ((0, 0), (0, 1), (1, 0), (1, 1))
+"""tuple: the (row, column) components of the point blocks of the Jacobian"""
+
 
 def beta_n(num_filaments: int) -> float:
     r""":math:`\beta_N` of Eq. ``eq:finalN`` (:math:`\beta_2 = -\ln 2`)."""
@@ -100,10 +103,7 @@ class RingPDE(PDEBase):
 
     def filament_positions(self, state: FieldCollection) -> np.ndarray:
         """Positions of all N filaments, shape (N, 2, n), by rotating filament 1."""
-        r = np.asarray(state.data).reshape(2, -1)
-        theta = 2 * np.pi * np.arange(self.num_filaments) / self.num_filaments
-        c, s = np.cos(theta)[:, None], np.sin(theta)[:, None]
-        return np.stack([c * r[0] - s * r[1], s * r[0] + c * r[1]], axis=1)
+        return self._positions_of(state.data, self.num_filaments)
 
     def expand(self, state: FieldCollection) -> FieldCollection:
         """The full N-filament state (labels ``x1, y1, ..., xN, yN``)."""
@@ -115,14 +115,14 @@ class RingPDE(PDEBase):
         ]
         return FieldCollection(fields)
 
-    def _coefficient(self, rho2: np.ndarray):
-        """Bending coefficient K(|r|) and its derivative dK/d(rho2)."""
+    def _coefficient(self, rho2: np.ndarray, derivative: bool = True):
+        """Bending coefficient K(|r|) and, if asked, its derivative dK/d(rho2)."""
         scene = self.scene
         if not scene.bending_coupling:
             return 1.0, 0.0
         ln_a = math.log(scene.eps_a)
         coeff = 1 + (self.beta - math.log(scene.eps_h) - 0.5 * np.log(rho2)) / ln_a
-        return coeff, -0.5 / (rho2 * ln_a)
+        return coeff, (-0.5 / (rho2 * ln_a) if derivative else None)
 
     def rate_array(self, data: np.ndarray, t: float = 0) -> np.ndarray:
         """The numpy right-hand side on a raw state array (shape of ``state.data``)."""
@@ -130,7 +130,7 @@ class RingPDE(PDEBase):
         op = clamped_free_operators(r.shape[-1])
         d4r = op.fourth_derivative(r, self._base[0])
         rho2 = r[0] ** 2 + r[1] ** 2
-        coeff, _ = self._coefficient(rho2)
+        coeff, _ = self._coefficient(rho2, derivative=False)
         rate = -coeff * d4r + ia.rotlet(r, rho2, self._rotlet)
         if self._rep_amp:
             rate += ia.repulsion_factor(rho2, self._rep_amp, self._rep_q) * r
@@ -181,24 +181,25 @@ class RingPDE(PDEBase):
             point = point + ia.repulsion_derivative(r, rho2, self._rep_amp, self._rep_q)
         # -d(coeff)/dr * d4r: coefficient depends on rho2, d(rho2)/dr = 2 r
         point = point - d4r[:, None, :] * (2 * dcoeff * r)[None, :, :]
-        d4 = op.d4.tocoo()
-        coeff = np.broadcast_to(coeff, (n,))
-        grid_idx = np.arange(n)
-        rows, cols, vals = [], [], []
-        for c1 in range(2):
-            rows.append(c1 * n + d4.row)
-            cols.append(c1 * n + d4.col)
-            vals.append(-coeff[d4.row] * d4.data)
-            for c2 in range(2):
-                rows.append(c1 * n + grid_idx)
-                cols.append(c2 * n + grid_idx)
-                vals.append(point[c1, c2])
+        assembler, d4 = self._jacobian_pattern(n)
+        bending = -np.broadcast_to(coeff, (n,))[d4.row] * d4.data
+        vals = [bending, bending] + [point[c1, c2] for c1, c2 in _BLOCKS]
+        return assembler.assemble(np.concatenate(vals))
+
+    def _jacobian_pattern(self, n: int) -> tuple[PatternAssembler, sparse.coo_matrix]:
+        """The Jacobian's pattern on `n` points (bending of x, of y, then the 2 x 2
+        point blocks), built once per `n`, and the fourth difference as triplets."""
         key = ("jacobian", n)
-        if key not in self._cache:  # the pattern depends only on n
-            self._cache[key] = PatternAssembler(
+        if key not in self._cache:
+            d4 = clamped_free_operators(n).d4.tocoo()
+            idx = np.arange(n)
+            rows = [d4.row, n + d4.row] + [c1 * n + idx for c1, _ in _BLOCKS]
+            cols = [d4.col, n + d4.col] + [c2 * n + idx for _, c2 in _BLOCKS]
+            pattern = PatternAssembler(
                 np.concatenate(rows), np.concatenate(cols), (2 * n, 2 * n)
             )
-        return self._cache[key].assemble(np.concatenate(vals))
+            self._cache[key] = (pattern, d4)
+        return self._cache[key]
 
     def make_scipy_jacobian(self, state: FieldCollection) -> Callable:
         """The Jacobian in SciPy's ``jac(t, y)`` convention."""
@@ -212,9 +213,17 @@ class RingPDE(PDEBase):
     check_guards: bool = True
     """bool: check finiteness, contact and crossing after every step"""
 
-    def _positions_of(self, state_data: np.ndarray) -> np.ndarray:
+    def _positions_of(self, state_data: np.ndarray, count: int | None = None):
+        r"""Positions (count, 2, n) of filaments 1 to `count`.
+
+        The default, 2, is what the guards need: every separation in the ring,
+        :math:`\mathbf{r}_1 - \mathbf{r}_j = (I - R_j)\,\mathbf{r}_1`, is a scaled
+        rotation of :math:`\mathbf{r}_1`, so all pairs touch or pass through each
+        other together with the adjacent one, which is the closest."""
+        if count is None:
+            count = 2
         r = np.asarray(state_data).reshape(2, -1)
-        theta = 2 * np.pi * np.arange(self.num_filaments) / self.num_filaments
+        theta = 2 * np.pi * np.arange(count) / self.num_filaments
         c, s = np.cos(theta)[:, None], np.sin(theta)[:, None]
         return np.stack([c * r[0] - s * r[1], s * r[0] + c * r[1]], axis=1)
 

@@ -2,20 +2,23 @@ r"""A linearly implicit, adaptive solver for stiff py-pde problems.
 
 The solver knows nothing about filaments: it asks the PDE for its right-hand side
 (through py-pde's backend, so the compiled rate is used when available) and for a
-sparse Jacobian ``pde.jacobian(state_data, t)``. Each step is the two-stage
-Rosenbrock-W method ROS2 of Verwer, Spee, Blom & Hundsdorfer (SIAM J. Sci. Comput. 20,
-1999), L-stable and second order for any Jacobian approximation:
+sparse Jacobian ``pde.jacobian(state_data, t)``. Each step is a Rosenbrock-W method:
+by default the four-stage, third-order ROS34PW2 (:data:`ROS34PW2`), or the two-stage
+ROS2 of Verwer, Spee, Blom & Hundsdorfer (SIAM J. Sci. Comput. 20, 1999), L-stable
+and second order for any Jacobian approximation:
 
 .. math::
     (I - \gamma \tau J)\,k_1 = f(y_n), \qquad
     (I - \gamma \tau J)\,k_2 = f(y_n + \tau k_1) - 2 k_1, \qquad
     y_{n+1} = y_n + \tfrac{3}{2}\tau k_1 + \tfrac{1}{2}\tau k_2,
 
-with :math:`\gamma = 1 + 1/\sqrt{2}` and one sparse LU factorisation per step. The
-embedded first-order solution :math:`y_n + \tau k_1` (linearly implicit Euler) gives
-the error estimate :math:`\tfrac{1}{2}\tau(k_1 + k_2)`, which controls the step to
-``atol + rtol |y|``. The integrator keeps its step size across py-pde's tracker
-intervals (it overrides ``make_stepper``), so a run at steady state takes few steps.
+with :math:`\gamma = 1 + 1/\sqrt{2}`. Either takes one LU factorisation of
+:math:`I - \gamma\tau J` per step, banded (LAPACK) or sparse (SuperLU), see
+:mod:`bundling_pde.linsolve`. The embedded solution (for ROS2 the linearly implicit
+Euler :math:`y_n + \tau k_1`, error estimate :math:`\tfrac{1}{2}\tau(k_1 + k_2)`)
+controls the step to ``atol + rtol |y|``. The integrator keeps its step size across
+py-pde's tracker intervals (it overrides ``make_stepper``), so a run at steady state
+takes few steps.
 
 Registered with py-pde as ``solver="rosenbrock"``.
 
@@ -35,7 +38,8 @@ import numpy as np
 from pde.solvers.base import SolverBase
 from pde.tools.math import OnlineStatistics
 from scipy import sparse
-from scipy.sparse.linalg import splu
+
+from .linsolve import ShiftedFactorizer
 
 GAMMA = 1 + 1 / math.sqrt(2)
 """float: the ROS2 parameter, which makes the method L-stable"""
@@ -104,8 +108,9 @@ class RosenbrockSolver(SolverBase):
         dt_max: float = math.inf,
         adaptive: bool = True,
         scheme: str = "ros34pw2",
+        linear_solver: str = "auto",
     ):
-        """
+        r"""
         Args:
             pde (:class:`~pde.pdes.base.PDEBase`): the PDE, with a ``jacobian`` method
             backend (str): backend of the right-hand side (py-pde's choice by default)
@@ -116,6 +121,9 @@ class RosenbrockSolver(SolverBase):
             adaptive (bool): control the step by the error estimate; `False` takes
                 fixed steps of the `dt` given to ``solve`` (for order studies)
             scheme (str): ``"ros34pw2"`` (third order, default) or ``"ros2"``
+            linear_solver (str): factorisation of :math:`I - \gamma\tau J`:
+                ``"banded"``, ``"splu"`` or ``"auto"`` (banded when narrow; see
+                :mod:`bundling_pde.linsolve`)
         """
         super().__init__(pde, backend=backend)
         for name, value in (("rtol", rtol), ("atol", atol)):
@@ -136,6 +144,8 @@ class RosenbrockSolver(SolverBase):
             raise ValueError(f"scheme must be one of {sorted(SCHEMES)}, got {scheme!r}")
         self.scheme = scheme
         self.order = SCHEMES[scheme]
+        ShiftedFactorizer(method=linear_solver)  # ValueError for an unknown method
+        self.linear_solver = linear_solver
 
     def make_stepper(self, state, dt: float | None = None):
         """Create the stepping function ``stepper(state, t_start, t_end) -> t``."""
@@ -146,8 +156,7 @@ class RosenbrockSolver(SolverBase):
             rhs = rate_array  # the PDE's numpy rate on raw arrays: no field wrapping
         else:
             rhs = self.backend.make_pde_rhs(self.pde, state)
-        size = int(np.prod(shape))
-        identity = sparse.identity(size, format="csc")
+        factorizer = ShiftedFactorizer(method=self.linear_solver)
         info: dict[str, Any] = self.info
         info.update(
             dt=dt,
@@ -169,22 +178,24 @@ class RosenbrockSolver(SolverBase):
         def factorize(y: np.ndarray, t: float, tau: float, gamma: float):
             jac = sparse.csc_matrix(self.pde.jacobian(y.reshape(shape), t))
             info["lu_factorizations"] += 1
-            return jac, splu(sparse.csc_matrix(identity - (gamma * tau) * jac))
+            solve = factorizer(jac, gamma * tau)
+            info["linear_solver"] = "banded" if factorizer.banded else "splu"
+            return jac, solve
 
         def error_norm(err, y, y_new):
             scale = self.atol + self.rtol * np.maximum(np.abs(y), np.abs(y_new))
             return float(np.sqrt(np.mean((err / scale) ** 2)))
 
         def step_ros2(y: np.ndarray, t: float, tau: float):
-            _, lu = factorize(y, t, tau, GAMMA)
-            k1 = lu.solve(rate(y, t))
-            k2 = lu.solve(rate(y + tau * k1, t + tau) - 2 * k1)
+            _, solve = factorize(y, t, tau, GAMMA)
+            k1 = solve(rate(y, t))
+            k2 = solve(rate(y + tau * k1, t + tau) - 2 * k1)
             y_new = y + tau * (1.5 * k1 + 0.5 * k2)
             return y_new, error_norm(0.5 * tau * (k1 + k2), y, y_new)
 
         def step_ros34pw2(y: np.ndarray, t: float, tau: float):
             tab = ROS34PW2
-            jac, lu = factorize(y, t, tau, tab["gamma"])
+            jac, solve = factorize(y, t, tau, tab["gamma"])
             ks: list[np.ndarray] = []
             for a_row, g_row in zip(tab["a"], tab["g"], strict=True):
                 arg = y + sum((a * k for a, k in zip(a_row, ks, strict=False)), 0.0)
@@ -194,7 +205,7 @@ class RosenbrockSolver(SolverBase):
                     rhs += tau * (
                         jac @ sum(g * k for g, k in zip(g_row, ks, strict=True))
                     )
-                ks.append(lu.solve(rhs))
+                ks.append(solve(rhs))
             y_new = y + sum(b * k for b, k in zip(tab["b"], ks, strict=True))
             err = sum(
                 (b - e) * k

@@ -10,6 +10,7 @@ from scipy import sparse
 from scipy.linalg import expm
 
 import bundling_pde.solver  # noqa: F401  (registers "rosenbrock")
+from bundling_pde.linsolve import ShiftedFactorizer
 from bundling_pde.operators import clamped_free_operators
 from bundling_pde.run import make_pde
 from bundling_pde.scene import Scene
@@ -141,3 +142,53 @@ def test_solver_rejects_bad_options():
         bundling_pde.solver.RosenbrockSolver(eq, rtol=-1)
     with pytest.raises(TypeError, match="jacobian"):
         bundling_pde.solver.RosenbrockSolver(pde.DiffusionPDE())
+    with pytest.raises(ValueError, match="linear_solver"):
+        bundling_pde.solver.RosenbrockSolver(eq, linear_solver="dense")
+
+
+@pytest.mark.parametrize("reduce", [True, False])
+def test_banded_and_sparse_factorizations_solve_the_same_system(reduce):
+    eq = make_pde(Scene.ring(6, 40.0), reduce=reduce)
+    data = eq.get_initial_state(64).data.copy()
+    data += 0.02 * np.random.default_rng(1).standard_normal(data.shape)
+    jac = eq.jacobian(data)
+    b = np.random.default_rng(2).standard_normal(jac.shape[0])
+    matrix = sparse.identity(jac.shape[0]) - 0.01 * jac
+    solutions = {}
+    for method in ("banded", "splu", "auto"):
+        factorizer = ShiftedFactorizer(method=method)
+        factorizer(jac, 0.5)  # a first call on another shift: the pattern is kept
+        solutions[method] = factorizer(jac, 0.01)(b)
+        residual = np.abs(matrix @ solutions[method] - b).max()
+        assert residual < 1e-10 * np.abs(b).max(), method
+    assert np.allclose(solutions["banded"], solutions["splu"], rtol=0, atol=1e-10)
+    # one filament, or six coupled at each arclength: narrow enough for LAPACK
+    auto = ShiftedFactorizer()
+    auto(jac, 0.01)
+    assert auto.banded
+
+
+def test_factorization_without_diagonal_in_the_pattern():
+    jac = sparse.csc_matrix(([2.0, 1.0], ([0, 1], [1, 0])), shape=(3, 3))
+    for method in ("banded", "splu"):
+        x = ShiftedFactorizer(method=method)(jac, 0.5)(np.array([1.0, 1.0, 1.0]))
+        expected = np.linalg.solve(np.eye(3) - 0.5 * jac.toarray(), np.ones(3))
+        assert np.allclose(x, expected), method
+
+
+def test_solver_results_do_not_depend_on_the_factorization():
+    eq = make_pde(Scene.two_filaments(30.0))
+    state = eq.get_initial_state(64)
+    results = [
+        eq.solve(
+            state,
+            0.2,
+            dt=1e-6,
+            solver="rosenbrock",
+            tracker=None,
+            backend="numpy",
+            linear_solver=method,
+        ).data
+        for method in ("banded", "splu")
+    ]
+    assert np.abs(results[0] - results[1]).max() < 1e-9
