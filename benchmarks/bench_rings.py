@@ -1,16 +1,18 @@
 """Symmetric rings: the full N-filament solve against the reduced one-filament solve.
 
-N = 6 evenly on the circle of diameter h0, n = 128, from straight to the steady state
-(to t = 3 with the same solver and tolerances), side by side in one run. The paper's
-ring number Bu_N = 40 (per filament 8, a steady crossing) and the per-filament Bu = 40
-(Bu_N = 200, a bundle) are both run. Accuracy: the difference of the final bending
-energies of the two solves.
+N = 6 evenly on the circle of diameter h0, from straight to the steady state (to
+t = 3 with the same solver and tolerances), side by side in one run, on n = 128 and
+256 points. The paper's ring number Bu_N = 40 (per filament 8, a steady crossing) and
+the per-filament Bu = 40 (Bu_N = 200, a bundle) are both run. Wall times are the best
+of three after a warm-up run (one-time set-up not counted; a full solve over 2 s is
+run once). Accuracy: the final bending energies of the two solves.
 
-    python benchmarks/bench_rings.py
+    python benchmarks/bench_rings.py [--grid-points 128 256]
 """
 
 from __future__ import annotations
 
+import argparse
 import time
 
 import bundling_pde.solver  # noqa: F401
@@ -19,35 +21,33 @@ from bundling_pde.run import make_pde
 from bundling_pde.scene import Scene
 
 
-def solve(scene, reduce, n=128, t_end=3.0):
+def solve(scene, reduce, n, t_end=3.0):
     eq = make_pde(scene, reduce=reduce)
     state = eq.get_initial_state(n)
-    start = time.perf_counter()
-    out = eq.solve(
-        state,
-        t_end,
-        dt=1e-6,
-        solver="rosenbrock",
-        tracker=None,
-        backend="numpy",
-        rtol=1e-4,
-        atol=1e-6,
-    )
-    return time.perf_counter() - start, eq, out
+    kwargs = dict(solver="rosenbrock", tracker=None, backend="numpy")
+    eq.solve(state, 1e-3, dt=1e-6, **kwargs)  # warm-up
+    wall = float("inf")
+    for _ in range(3):
+        start = time.perf_counter()
+        out = eq.solve(state, t_end, dt=1e-6, rtol=1e-4, atol=1e-6, **kwargs)
+        wall = min(wall, time.perf_counter() - start)
+        if wall > 2:
+            break
+    return wall, eq, out
 
 
-def main():
+def main(grids):
     cases = {
         "Bu_N = 40 (Bu_j = 8)": Scene.ring(6, 40.0, ring_number=True),
         "Bu_j = 40 (Bu_N = 200)": Scene.ring(6, 40.0),
     }
-    for name, scene in cases.items():
-        wall_red, eq_red, red = solve(scene, True)
-        wall_full, eq_full, full = solve(scene, False)
+    for n, (name, scene) in ((n, case) for n in grids for case in cases.items()):
+        wall_red, eq_red, red = solve(scene, True, n)
+        wall_full, eq_full, full = solve(scene, False, n)
         e_red = eq_red.bending_energy(red)
         e_full = eq_full.bending_energy(full)
         print(
-            f"N = 6, {name}: reduced {wall_red:.3f} s "
+            f"n = {n}, N = 6, {name}: reduced {wall_red:.3f} s "
             f"({classify_regime(eq_red.filament_positions(red))}, E_b {e_red[0]:.3f}), "
             f"full {wall_full:.3f} s "
             f"({classify_regime(eq_full.filament_positions(full))}, E_b "
@@ -57,4 +57,6 @@ def main():
 
 
 if __name__ == "__main__":
-    main()
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--grid-points", type=int, nargs="*", default=[128, 256])
+    main(parser.parse_args().grid_points)

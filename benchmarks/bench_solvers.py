@@ -2,11 +2,16 @@
 
 Problem: the paper's symmetric pair on n = 128 points, from the straight start to the
 steady state. Each route integrates 0 <= t <= T in one go (one tracker interval, so
-py-pde's ScipySolver makes a single solve_ivp call). Score: wall time, after a short
-warm-up run of the same route (one-time imports and operator set-up not counted), the
-best of three runs for a route that takes under 2 s; and the tip error against the
-Newton steady state (Bu = 2) or against our own converged run (Bu = 30, 60). SciPy
-routes get a wall-time budget; a route that runs out reports how far in t it got.
+py-pde's ScipySolver makes a single solve_ivp call). Wall times are taken after a
+short warm-up run of the same route (one-time imports and operator set-up not
+counted), as the best of three runs for a route that takes under 2 s.
+
+Bu = 2 (the issue's "tip to 1e-6"): ours and SciPy BDF with our Jacobian each run
+with rtol = 1e-2 ... 1e-6 (atol = rtol / 100); a route's time is that of its fastest
+run whose tip is within 1e-6 of the Newton steady state. Bu = 30 and 60: every route
+at rtol = 1e-4, atol = 1e-6, the tip compared with our run. py-pde's ScipySolver
+(finite-difference Jacobian) runs once at rtol = 1e-4 with a wall-time budget; when
+it runs out, the time it reached is reported.
 
     python benchmarks/bench_solvers.py                # Bu = 2, 30, 60; budget 600 s
     python benchmarks/bench_solvers.py --bu 2 --budget 60
@@ -28,11 +33,13 @@ from bundling_pde.scene import Scene
 from bundling_pde.steady import newton_steady_state
 
 T_END = {2.0: 8.0, 30.0: 3.0, 60.0: 3.0}
+TOLERANCES = (1e-2, 1e-3, 1e-4, 1e-5, 1e-6)
+TIP_TOL = 1e-6
 REPEATS = 3
 BACKEND = "numpy"  # our numpy rate on raw arrays, like the SciPy routes
 
 
-def route_ours(scene, n, t_end, budget):
+def route_ours(scene, n, t_end, budget, rtol):
     eq = make_pde(scene)
     state = eq.get_initial_state(n)
     out = eq.solve(
@@ -42,13 +49,13 @@ def route_ours(scene, n, t_end, budget):
         solver="rosenbrock",
         tracker=None,
         backend=BACKEND,
-        rtol=1e-4,
-        atol=1e-6,
+        rtol=rtol,
+        atol=rtol / 100,
     )
     return eq, out.data, t_end
 
 
-def route_pypde_scipy(scene, n, t_end, budget):
+def route_pypde_scipy(scene, n, t_end, budget, rtol):
     eq = make_pde(scene)
     spent = limit(eq, budget)
     state = eq.get_initial_state(n)
@@ -60,15 +67,15 @@ def route_pypde_scipy(scene, n, t_end, budget):
             method="BDF",
             tracker=None,
             backend="numpy",
-            rtol=1e-6,
-            atol=1e-8,
+            rtol=rtol,
+            atol=rtol / 100,
         )
     except OutOfBudget:
         return eq, None, spent.reached
     return eq, out.data, t_end
 
 
-def route_scipy_jac(scene, n, t_end, budget, method="BDF"):
+def route_scipy_jac(scene, n, t_end, budget, rtol):
     eq = make_pde(scene)
     spent = limit(eq, budget)
     state = eq.get_initial_state(n)
@@ -79,10 +86,10 @@ def route_scipy_jac(scene, n, t_end, budget, method="BDF"):
             lambda t, y: eq.rate_array(y.reshape(shape), t).ravel(),
             (0, t_end),
             state.data.ravel(),
-            method=method,
+            method="BDF",
             jac=jac,
-            rtol=1e-6,
-            atol=1e-8,
+            rtol=rtol,
+            atol=rtol / 100,
             t_eval=[t_end],
         )
     except OutOfBudget:
@@ -90,11 +97,32 @@ def route_scipy_jac(scene, n, t_end, budget, method="BDF"):
     return eq, sol.y[:, -1].reshape(shape), t_end
 
 
-ROUTES = {
-    "ours (rosenbrock)": route_ours,
-    "py-pde ScipySolver BDF (FD Jacobian)": route_pypde_scipy,
-    "SciPy BDF + our sparse Jacobian": route_scipy_jac,
+OURS = "ours (rosenbrock)"
+ROUTES = {  # name: (route, tolerance ladder used at Bu = 2)
+    OURS: (route_ours, TOLERANCES),
+    "py-pde ScipySolver BDF (FD Jacobian)": (route_pypde_scipy, (1e-4,)),
+    "SciPy BDF + our sparse Jacobian": (route_scipy_jac, TOLERANCES),
 }
+
+
+def timed(route, scene, n, t_end, budget, rtol):
+    """(wall, eq, data, reached) of `route`: warm-up, then the best of a few runs."""
+    route(scene, n, 1e-3, budget, rtol)  # warm-up: imports, operators, caches
+    wall = np.inf
+    for _ in range(REPEATS):
+        start = time.perf_counter()
+        eq, data, reached = route(scene, n, t_end, budget, rtol)
+        wall = min(wall, time.perf_counter() - start)
+        if data is None or wall > 2:
+            break
+    return wall, eq, data, reached
+
+
+def tip_of(eq, data, n):
+    state = eq.get_initial_state(n)
+    state.data[:] = data
+    pos = eq.filament_positions(state)
+    return clamped_free_operators(n).tip_value(pos), pos
 
 
 def main(bus, n, budget):
@@ -102,45 +130,39 @@ def main(bus, n, budget):
     for bu in bus:
         scene = Scene.two_filaments(bu)
         t_end = T_END.get(bu, 3.0)
-        ref = None
-        if bu <= 2.05:
+        ref, exact = None, bu <= 2.05
+        if exact:  # a weakly bent steady state: Newton gives the exact tip
             eq = make_pde(scene)
             ref_state, _ = newton_steady_state(eq, eq.get_initial_state(n))
-            ref = eq.filament_positions(ref_state)
+            ref = tip_of(eq, ref_state.data, n)[0]
         print(f"Bu = {bu:g}: integrate to t = {t_end}")
         times = {}
-        for name, route in ROUTES.items():
-            route(scene, n, 1e-3, budget)  # warm-up: imports, operators, caches
-            wall = np.inf
-            for _ in range(REPEATS):  # best of a few runs of a fast route
-                start = time.perf_counter()
-                eq, data, reached = route(scene, n, t_end, budget)
-                wall = min(wall, time.perf_counter() - start)
-                if data is None or wall > 2:
-                    break
-            if data is None:
+        for name, (route, ladder) in ROUTES.items():
+            best = None
+            for rtol in ladder if exact else (1e-4,):
+                wall, eq, data, reached = timed(route, scene, n, t_end, budget, rtol)
+                if data is None:
+                    print(
+                        f"  {name:38s} rtol {rtol:.0e}: out of budget after "
+                        f"{wall:.1f} s at t = {reached:.4g} of {t_end}"
+                    )
+                    continue
+                tip, pos = tip_of(eq, data, n)
+                if ref is None:
+                    ref = tip  # ours runs first: the reference at large Bu
+                err = np.abs(tip - ref).max()
                 print(
-                    f"  {name:40s} out of budget after {wall:6.1f} s at t = "
-                    f"{reached:.4g} of {t_end}"
+                    f"  {name:38s} rtol {rtol:.0e}: {wall:6.3f} s  tip error {err:.1e}"
+                    f"  regime {classify_regime(pos)}  d_min {min_distance(pos):.4f}"
                 )
-                continue
-            state = eq.get_initial_state(n)
-            state.data[:] = data
-            pos = eq.filament_positions(state)
-            if ref is None:
-                ref = pos  # ours runs first: it is the reference at large Bu
-            op = clamped_free_operators(n)
-            err = np.abs(op.tip_value(pos) - op.tip_value(ref)).max()
-            regime = classify_regime(pos)
-            times[name] = wall
-            print(
-                f"  {name:40s} {wall:7.2f} s  tip error {err:.1e}  regime {regime}"
-                f"  d_min {min_distance(pos):.4f}"
-            )
-        ours = times.get("ours (rosenbrock)")
+                if (err <= TIP_TOL or not exact) and (best is None or wall < best):
+                    best = wall
+            if best is not None:
+                times[name] = best
+        ours = times.get(OURS)
         for name, wall in times.items():
-            if ours and name != "ours (rosenbrock)":
-                print(f"  ratio {name} / ours = {wall / ours:.1f}")
+            if ours and name != OURS:
+                print(f"  fastest {name} / fastest ours = {wall / ours:.1f}")
         print()
 
 

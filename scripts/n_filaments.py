@@ -4,12 +4,18 @@ Fig. 10: N = 3 and N = 6 evenly on the circle of diameter h0 at the paper's N-fi
 number Bu_N = 60 (per filament Bu_N / (N - 1)), solved as one filament (Eq. eq:finalN):
 crossing at intermediate times, bundled at the end.
 
-Fig. 11: bases [0, -0.05 L], [0, 0.25 L], [0, 0.05 L] with Bu = 30. The paper's text is
-not consistent (it calls the spacing 3:1 and takes eps_h = 0.1 as "the largest" ratio,
-while these bases are 0.1 L, 0.2 L and 0.3 L apart). We take h0 = 0.1 L, the closest
-spacing, so eps_h = 0.1 and the bases are (0, -0.5), (0, 2.5), (0, 0.5) in units of
-h0; Bu = 30 for every filament. The script records when each pair crosses (winding
-3pi/4) and bundles (winding 3 pi). Writes ``output/n_filaments.png``.
+Fig. 11: bases [0, -0.05 L], [0, 0.25 L], [0, 0.05 L] with Bu = 30. The paper's text
+is not consistent: it takes eps_h as "the largest ratio between filament-filament
+distance and L", calls the spacing 3:1, and then gives eps_h = 0.1, while these bases
+are 0.1 L, 0.2 L and 0.3 L apart. We follow the first two statements: h0 = 0.3 L
+(eps_h = 0.3, the largest spacing; 0.3 L : 0.1 L is the 3:1 ratio), so the bases are
+(0, -1/6), (0, 5/6), (0, 1/6) in units of h0 and Bu = 30 for every filament. Then
+the closest pair (1 and 3) crosses and bundles first and filament 2 bundles with the
+pair, as the paper describes. The other reading, h0 = 0.1 L (eps_h = 0.1, bases
+(0, -0.5), (0, 2.5), (0, 0.5)), is run as well: there the closest pair bundles but
+filament 2 only crosses the pair (the pair's Bu = 30 is below the two-filament
+bundling threshold, about 40). The script records when each pair crosses (winding
+3 pi/4) and bundles (winding 3 pi). Writes ``output/n_filaments.png``.
 
 Run: ``python scripts/n_filaments.py [--grid-points 128]``
 """
@@ -29,9 +35,11 @@ from bundling_pde.run import make_pde, solve_scene
 from bundling_pde.scene import Scene
 
 OUT = Path(__file__).parents[1] / "output"
-ASYMMETRIC = Scene([[0, -0.5], [0, 2.5], [0, 0.5]], 30.0)
+ASYMMETRIC = Scene([[0, -1 / 6], [0, 5 / 6], [0, 1 / 6]], 30.0, eps_h=0.3)
+ASYMMETRIC_H01 = Scene([[0, -0.5], [0, 2.5], [0, 0.5]], 30.0)  # the other reading
 PAIRS = [(0, 2), (0, 1), (1, 2)]  # closest pair first
-QUICK = {"grid_points": 48, "t_end": 0.15}  # test resolution (tests/test_scripts.py)
+QUICK = {"grid_points": 128, "t_end": 0.1}  # tests/test_scripts.py (coarser grids
+# under-resolve the tight asymmetric bundle and crawl)
 
 
 def first_times(scene, t_end, grid_points, snapshots):
@@ -70,16 +78,17 @@ def main(grid_points: int = 128, t_end: float = 3.0, out: Path = OUT) -> dict:
         "N = 3": Scene.ring(3, 60.0, ring_number=True),
         "N = 6": Scene.ring(6, 60.0, ring_number=True),
         "asymmetric": ASYMMETRIC,
+        "asymmetric, eps_h = 0.1": ASYMMETRIC_H01,
     }
     snapshots = (0.02, 0.05, 0.1)
-    fig = plt.figure(figsize=(13, 10))
+    fig = plt.figure(figsize=(13, 3.3 * len(cases)))
     results = {}
     for row, (name, scene) in enumerate(cases.items()):
         run, snaps, events = first_times(scene, t_end, grid_points, snapshots)
         results[name] = {"events": events, "final": run.summary(), "t": run.t}
         frames = snaps + [(run.t, run.positions)]
         for k, (t, pos) in enumerate(frames):
-            ax = fig.add_subplot(3, 4, 4 * row + k + 1, projection="3d")
+            ax = fig.add_subplot(len(cases), 4, 4 * row + k + 1, projection="3d")
             plot_shapes_3d(pos, ax, title=f"{name}, t = {t:.3g}")
     save_figure(fig, out / "n_filaments.png")
     return results

@@ -1,16 +1,26 @@
 """Paper Figs. 12 and 13: unbundling when one or more motors reverse.
 
-From the steady bundled state of identical filaments, the Bundling number of some
-filaments changes sign at t = 0: N = 2 (+50 / -50), N = 3 (+40 / -40), and N = 6 with
-the four patterns of Fig. 13 (one; two adjacent; two every-other; two opposite at -40,
-the others at +40). Bu here is the per-filament number of the general equation.
-Unbundling is timed as the first moment every pair of a reversed and a co-rotating
-filament turns by less than 3 pi (the bundled criterion, see
-``bundling_pde.diagnostics``), and compared with the bundling time from the straight
-start (first moment some pair turns by 3 pi). Times are resolved to 0.001.
-Writes ``output/unbundling.png``.
+From the steady bundled state of identical filaments on the ring, the Bundling number
+of some filaments changes sign at t = 0: N = 2 (+50 / -50), N = 3 (+40 / -40), and
+N = 6 with the four patterns of Fig. 13 (one; two adjacent; two every-other; two
+opposite at -40, the others at +40).
 
-Run: ``python scripts/unbundling.py [--grid-points 128]``
+Which Bu the paper's numbers are is not said. ``reading="ring"`` (default) takes them
+as the ring number of Sec. N filaments, Bu_N = (N - 1) Bu_j, so each filament has
+Bu_j = +-Bu_N / (N - 1); ``reading="filament"`` takes them as Bu_j of the general
+equation. (For N = 2 the two agree.) Where the straight start does not bundle at that
+Bu (N = 6 at Bu_N = 40 only crosses), the bundled state is made at Bu_N = 60 (Fig.
+10) and continued at Bu: it lies on the bundled branch, which persists far below the
+bundling threshold (hysteresis, Fig. 8).
+
+Measured, from the largest winding (units of pi, ``bundling_pde.diagnostics``):
+bundling takes ``t_bundle`` (some pair first turns by 3 pi from straight); unbundling
+``t_unbundle``, the first moment every pair of a reversed and a co-rotating filament
+turns by less than 3 pi (infinite if it never does), and ``t_half``, when the largest
+such winding has made half of its change to its final value. Times are resolved to
+0.001. Writes ``output/unbundling_<reading>.png``.
+
+Run: ``python scripts/unbundling.py [--grid-points 128] [--reading ring|filament]``
 """
 
 from __future__ import annotations
@@ -36,6 +46,7 @@ CASES = {  # name: (N, Bu, reversed filaments, 0-based)
     "N=6 two every-other": (6, 40.0, [0, 2]),
     "N=6 two opposite": (6, 40.0, [0, 3]),
 }
+PREPARE_BU_N = 60.0  # Fig. 10: the ring bundles from straight at Bu_N = 60
 QUICK = {"grid_points": 128, "cases": ("N=2",), "t_end": 0.6}  # tests/test_scripts.py
 
 
@@ -63,45 +74,81 @@ def timed_run(scene, t_end, grid_points, pairs, state=None):
     return run, np.array(record)
 
 
+def bundled_ring(num, bu, t_end, grid_points):
+    """The steady bundled ring at per-filament `bu`, its bundling time from straight,
+    and the Bu_N at which that was measured (`bu`'s own, or :data:`PREPARE_BU_N`)."""
+    pairs = [(i, j) for i in range(num) for j in range(i + 1, num)]
+    scene = Scene.ring(num, bu)
+    run, rec = timed_run(scene, t_end, grid_points, pairs)
+    bu_n = (num - 1) * bu
+    if run.summary()["regime"] != "bundled":  # take it from the bundled branch
+        prepared = Scene.ring(num, PREPARE_BU_N, ring_number=True)
+        run, rec = timed_run(prepared, t_end, grid_points, pairs)
+        run = solve_scene(
+            scene, t_end, grid_points=grid_points, state=run.state, steady_tol=1e-5
+        )
+        bu_n = PREPARE_BU_N
+    bundled = rec[:, 1] >= 3
+    t_bundle = rec[np.argmax(bundled), 0] if bundled.any() else np.inf
+    return run, float(t_bundle), bu_n
+
+
 def main(
-    grid_points: int = 128, cases=tuple(CASES), t_end: float = 5.0, out: Path = OUT
+    grid_points: int = 128,
+    cases=tuple(CASES),
+    t_end: float = 5.0,
+    reading: str = "ring",
+    out: Path = OUT,
 ) -> dict:
     """Bundle, reverse, time both; draw the final shapes. Returns the times."""
+    if reading not in ("ring", "filament"):
+        raise ValueError(f"reading must be 'ring' or 'filament', got {reading!r}")
     results = {}
     fig = plt.figure(figsize=(3 * len(cases), 3.3))
     for k, name in enumerate(cases):
-        num, bu, reversed_ids = CASES[name]
-        scene = Scene.ring(num, bu)
-        pairs = [(i, j) for i in range(num) for j in range(i + 1, num)]
-        bundle, rec = timed_run(scene, t_end, grid_points, pairs)
-        t_bundle = rec[np.argmax(rec[:, 1] >= 3), 0]
-        start = bundle.eq.expand(bundle.state) if num > 1 else bundle.state
+        num, bu_paper, reversed_ids = CASES[name]
+        bu = bu_paper / (num - 1) if reading == "ring" else bu_paper
+        bundle, t_bundle, bundled_at = bundled_ring(num, bu, t_end, grid_points)
         signs = np.ones(num)
         signs[reversed_ids] = -1
-        flipped = scene.with_bundling_number(bu * signs)
+        flipped = Scene.ring(num, bu).with_bundling_number(bu * signs)
         # unbundled: every reversed filament has left every co-rotating one
+        pairs = [(i, j) for i in range(num) for j in range(i + 1, num)]
         mixed = [(i, j) for i, j in pairs if signs[i] != signs[j]]
+        start = bundle.eq.expand(bundle.state)
         unbundle, rec = timed_run(flipped, t_end, grid_points, mixed, state=start)
         unbundled = rec[:, 1] < 3
-        t_unbundle = rec[np.argmax(unbundled), 0] if unbundled.any() else np.inf
+        w0, w_end = rec[0, 1], rec[-1, 1]
+        half = np.abs(rec[:, 1] - w0) >= abs(w_end - w0) / 2
         results[name] = {
-            "t_bundle": float(t_bundle),
-            "t_unbundle": float(t_unbundle),
+            "bu_filament": bu,
+            "t_bundle": t_bundle,
+            "bundled_at_bu_n": bundled_at,
+            "start_regime": bundle.summary()["regime"],
+            "t_unbundle": float(rec[np.argmax(unbundled), 0])
+            if unbundled.any()
+            else np.inf,
+            "t_half": float(rec[np.argmax(half), 0]),
+            "winding_mixed": (float(w0), float(w_end)),
             "final": unbundle.summary(),
         }
         ax = fig.add_subplot(1, len(cases), k + 1, projection="3d")
         plot_shapes_3d(unbundle.positions, ax, title=f"{name}: reversed {reversed_ids}")
-    save_figure(fig, out / "unbundling.png")
+    save_figure(fig, out / f"unbundling_{reading}.png")
     return results
 
 
 if __name__ == "__main__":
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--grid-points", type=int, default=128)
+    parser.add_argument("--reading", choices=["ring", "filament"], default="ring")
     args = parser.parse_args()
-    for name, r in main(args.grid_points).items():
+    for name, r in main(args.grid_points, reading=args.reading).items():
+        w0, w1 = r["winding_mixed"]
         print(
-            f"{name:20s} bundles in t = {r['t_bundle']:.3f}, unbundles in "
-            f"t = {r['t_unbundle']:.3f}; final regime {r['final']['regime']}, "
-            f"min distance {r['final']['min_distance']:.3f}"
+            f"{name:20s} Bu_j = {r['bu_filament']:5.3g}: bundles in t = "
+            f"{r['t_bundle']:.3f} (at Bu_N = {r['bundled_at_bu_n']:g}), start "
+            f"{r['start_regime']}; reversed: winding {w0:.2f} -> {w1:.2f} pi, half "
+            f"way at t = {r['t_half']:.3f}, below 3 pi at t = {r['t_unbundle']:.3f}; "
+            f"final {r['final']['regime']}, min distance {r['final']['min_distance']:.3f}"
         )

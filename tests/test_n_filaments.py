@@ -80,13 +80,15 @@ def test_unbundling_is_faster_than_bundling():
     assert 0 < t_unbundle < t_bundle / 5
 
 
-def test_asymmetric_closest_pair_first():
-    """Bases (0,-0.5), (0,2.5), (0,0.5) h0 at Bu = 30: filaments 1 and 3 (closest)
-    cross and bundle first; filament 2 joins the pair afterwards (paper Fig. 11)."""
-    scene = Scene([[0, -0.5], [0, 2.5], [0, 0.5]], 30.0)
-    pairs = [(0, 2), (0, 1), (1, 2)]
-    rec = winding_record(make_pde(scene), scene, 1.0, pairs, n=64)
+def test_asymmetric_closest_pair_bundles_first_then_with_the_third():
+    """Paper Fig. 11, bases [0, -0.05 L], [0, 0.25 L], [0, 0.05 L] at Bu = 30, read
+    with eps_h = 0.3 (the largest spacing, h0 = 0.3 L; see scripts/n_filaments.py):
+    filaments 1 and 3 (closest) cross and bundle first, then filament 2 bundles with
+    both (every pair wound by 3 pi or more)."""
+    scene = Scene([[0, -1 / 6], [0, 5 / 6], [0, 1 / 6]], 30.0, eps_h=0.3)
+    pairs = [(0, 2), (0, 1), (1, 2)]  # closest pair first
+    rec = winding_record(make_pde(scene), scene, 0.1, pairs, n=128)
     cross = [rec[np.argmax(rec[:, k + 1] >= 0.75), 0] for k in range(3)]
-    assert all(w >= 0.75 for w in rec[-1, 1:])  # all pairs have crossed
-    assert cross[0] < cross[1] and cross[0] < cross[2]
-    assert rec[-1, 1] >= 3  # the closest pair has bundled
+    bundle = [rec[np.argmax(rec[:, k + 1] >= 3), 0] for k in range(3)]
+    assert all(w >= 3 for w in rec[-1, 1:])  # all three bundled together
+    assert cross[0] < min(cross[1:]) and bundle[0] < min(bundle[1:])

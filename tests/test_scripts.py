@@ -68,7 +68,15 @@ def check_unbundling(result, out):
     assert 0 < r["t_unbundle"] < r["t_bundle"] / 5
 
 
+def check_n_filaments(result, out):
+    """Fig. 11: the closest pair (1, 3) bundles first, then filament 2 with both."""
+    ev = result["asymmetric"]["events"]
+    assert ev["bundle 1-3"] < ev["bundle 1-2"] and ev["bundle 1-3"] < ev["bundle 2-3"]
+    assert ev["cross 1-3"] < ev["cross 1-2"] and ev["cross 1-3"] < ev["cross 2-3"]
+
+
 CHECKS = {
+    "n_filaments": check_n_filaments,
     "unbundling": check_unbundling,
     "default_scene": check_default_scene,
     "two_filaments": check_two_filaments,
