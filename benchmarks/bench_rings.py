@@ -13,7 +13,8 @@ run once). Accuracy: the final bending energies of the two solves.
 from __future__ import annotations
 
 import argparse
-import time
+
+from budget import best_of
 
 import bundling_pde.solver  # noqa: F401
 from bundling_pde.diagnostics import classify_regime
@@ -26,13 +27,9 @@ def solve(scene, reduce, n, t_end=3.0):
     state = eq.get_initial_state(n)
     kwargs = dict(solver="rosenbrock", tracker=None, backend="numpy")
     eq.solve(state, 1e-3, dt=1e-6, **kwargs)  # warm-up
-    wall = float("inf")
-    for _ in range(3):
-        start = time.perf_counter()
-        out = eq.solve(state, t_end, dt=1e-6, rtol=1e-4, atol=1e-6, **kwargs)
-        wall = min(wall, time.perf_counter() - start)
-        if wall > 2:
-            break
+    wall, out = best_of(
+        lambda: eq.solve(state, t_end, dt=1e-6, rtol=1e-4, atol=1e-6, **kwargs)
+    )
     return wall, eq, out
 
 

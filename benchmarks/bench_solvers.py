@@ -20,10 +20,9 @@ it runs out, the time it reached is reported.
 from __future__ import annotations
 
 import argparse
-import time
 
 import numpy as np
-from budget import OutOfBudget, limit
+from budget import OutOfBudget, best_of, limit
 from scipy.integrate import solve_ivp
 
 from bundling_pde.diagnostics import classify_regime, min_distance
@@ -35,7 +34,6 @@ from bundling_pde.steady import newton_steady_state
 T_END = {2.0: 8.0, 30.0: 3.0, 60.0: 3.0}
 TOLERANCES = (1e-2, 1e-3, 1e-4, 1e-5, 1e-6)
 TIP_TOL = 1e-6
-REPEATS = 3
 BACKEND = "numpy"  # our numpy rate on raw arrays, like the SciPy routes
 
 
@@ -108,13 +106,7 @@ ROUTES = {  # name: (route, tolerance ladder used at Bu = 2)
 def timed(route, scene, n, t_end, budget, rtol):
     """(wall, eq, data, reached) of `route`: warm-up, then the best of a few runs."""
     route(scene, n, 1e-3, budget, rtol)  # warm-up: imports, operators, caches
-    wall = np.inf
-    for _ in range(REPEATS):
-        start = time.perf_counter()
-        eq, data, reached = route(scene, n, t_end, budget, rtol)
-        wall = min(wall, time.perf_counter() - start)
-        if data is None or wall > 2:
-            break
+    wall, (eq, data, reached) = best_of(lambda: route(scene, n, t_end, budget, rtol))
     return wall, eq, data, reached
 
 

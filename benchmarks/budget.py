@@ -1,10 +1,11 @@
-"""A wall-time budget for benchmark runs, shared by the scripts in benchmarks/.
+"""Wall-time helpers shared by the scripts in benchmarks/: a budget, and best-of timing.
 
 :func:`limit` wraps a PDE's numpy rate (``eq.rate_array``, which our solver and the
 SciPy routes call) so that it raises :class:`OutOfBudget` once the budget is spent,
 recording the largest time reached. :class:`OutOfBudget` derives from
 ``BaseException`` so that solvers which treat any ``Exception`` in the rate as NaN
-(py-pde's adaptive Euler) still stop.
+(py-pde's adaptive Euler) still stop. :func:`best_of` times a run as the best of a
+few repeats.
 """
 
 from __future__ import annotations
@@ -39,3 +40,18 @@ def limit(eq, seconds: float) -> Budget:
 
     eq.rate_array = limited
     return budget
+
+
+def best_of(run, repeats: int = 3, long: float = 2.0):
+    """Best wall time of up to `repeats` calls of ``run()``, and the last result.
+
+    A call that takes more than `long` seconds is not repeated.
+    """
+    wall, result = float("inf"), None
+    for _ in range(repeats):
+        start = time.perf_counter()
+        result = run()
+        wall = min(wall, time.perf_counter() - start)
+        if wall > long:
+            break
+    return wall, result

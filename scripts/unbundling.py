@@ -74,13 +74,13 @@ def timed_run(scene, t_end, grid_points, pairs, state=None):
     return run, np.array(record)
 
 
-def bundled_ring(num, bu, t_end, grid_points):
-    """The steady bundled ring at per-filament `bu`, its bundling time from straight,
-    and the Bu_N at which that was measured (`bu`'s own, or :data:`PREPARE_BU_N`)."""
-    pairs = [(i, j) for i in range(num) for j in range(i + 1, num)]
-    scene = Scene.ring(num, bu)
+def bundled_ring(scene, pairs, t_end, grid_points):
+    """The steady bundled state of the ring `scene`, its bundling time from straight
+    (first winding of 3 pi among `pairs`), and the Bu_N at which that was measured
+    (the scene's own, or :data:`PREPARE_BU_N`)."""
+    num = scene.num_filaments
     run, rec = timed_run(scene, t_end, grid_points, pairs)
-    bu_n = (num - 1) * bu
+    bu_n = (num - 1) * float(scene.bundling_number[0])
     if run.summary()["regime"] != "bundled":  # take it from the bundled branch
         prepared = Scene.ring(num, PREPARE_BU_N, ring_number=True)
         run, rec = timed_run(prepared, t_end, grid_points, pairs)
@@ -108,12 +108,13 @@ def main(
     for k, name in enumerate(cases):
         num, bu_paper, reversed_ids = CASES[name]
         bu = bu_paper / (num - 1) if reading == "ring" else bu_paper
-        bundle, t_bundle, bundled_at = bundled_ring(num, bu, t_end, grid_points)
+        scene = Scene.ring(num, bu)
+        pairs = [(i, j) for i in range(num) for j in range(i + 1, num)]
+        bundle, t_bundle, bundled_at = bundled_ring(scene, pairs, t_end, grid_points)
         signs = np.ones(num)
         signs[reversed_ids] = -1
-        flipped = Scene.ring(num, bu).with_bundling_number(bu * signs)
+        flipped = scene.with_bundling_number(bu * signs)
         # unbundled: every reversed filament has left every co-rotating one
-        pairs = [(i, j) for i in range(num) for j in range(i + 1, num)]
         mixed = [(i, j) for i, j in pairs if signs[i] != signs[j]]
         start = bundle.eq.expand(bundle.state)
         unbundle, rec = timed_run(flipped, t_end, grid_points, mixed, state=start)
