@@ -12,8 +12,9 @@ once and then, per step, only moves values:
   LAPACK's banded LU (``dgbtrf``, :math:`O(n\,b^2)`); otherwise by SuperLU
   (``splu``). Filaments couple only at the same arclength (and through the
   seven-point fourth difference), so the bandwidth is about 14 N for N filaments;
-  on this machine the banded LU was 1.2 to 2.8 times faster than SuperLU for N = 2
-  to 10 filaments on 64 to 256 points (bandwidths 24 to 154).
+  on this machine the banded LU was 1.2 to 2.5 times faster than SuperLU for N = 2
+  to 10 filaments on 64 to 256 points (bandwidths 24 to 154;
+  ``python benchmarks/bench_timings.py``).
 
 .. autosummary::
    :nosignatures:

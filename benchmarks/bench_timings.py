@@ -1,0 +1,98 @@
+"""Timings quoted in the README that no other benchmark prints, side by side in one run.
+
+* the factorisation of I - c J (``bundling_pde.linsolve``): banded LAPACK against
+  SuperLU on the full Jacobian of N = 2, 3, 6, 10 filaments on the ring, n = 64, 128,
+  256 (best of 20 factorisations each);
+* Newton's steady state of the pair at Bu = 2, n = 128, from straight;
+* the bisection by time stepping for the crossing onset (bracket [2.0, 2.2],
+  ``bu_tol`` = 1e-3, n = 128);
+* playback of a stored run: Bu = 30, n = 128, t = 2 stored every 0.05, drawn with
+  its movie.
+
+    python benchmarks/bench_timings.py
+"""
+
+from __future__ import annotations
+
+import tempfile
+import time
+from pathlib import Path
+
+import numpy as np
+from budget import best_of
+
+from bundling_pde.linsolve import ShiftedFactorizer
+from bundling_pde.playback import play
+from bundling_pde.run import make_pde, solve_scene
+from bundling_pde.scene import Scene
+from bundling_pde.steady import newton_steady_state
+from bundling_pde.sweeps import critical_bundling_number
+
+
+def factorizations():
+    print("factorisation of I - c J, full ring Jacobian: banded vs SuperLU")
+    for num in (2, 3, 6, 10):
+        for n in (64, 128, 256):
+            eq = make_pde(Scene.ring(num, 40.0), reduce=False)
+            data = eq.get_initial_state(n).data.copy()
+            data += 0.01 * np.random.default_rng(0).random(data.shape)
+            jac = eq.jacobian(data)
+            walls = {}
+            for method in ("splu", "banded"):
+                factorizer = ShiftedFactorizer(method=method)
+                factorizer(jac, 0.1)  # analyse the pattern once
+                walls[method], _ = best_of(lambda f=factorizer, j=jac: f(j, 0.1), 20)
+            print(
+                f"  N = {num:2d}, n = {n:3d}, size {jac.shape[0]:5d}, bandwidth "
+                f"{factorizer._kl + factorizer._ku:3d}: SuperLU "
+                f"{1e3 * walls['splu']:.2f} ms, banded {1e3 * walls['banded']:.2f} ms, "
+                f"ratio {walls['splu'] / walls['banded']:.1f}"
+            )
+
+
+def newton():
+    eq = make_pde(Scene.two_filaments(2.0))
+    state = eq.get_initial_state(128)
+    newton_steady_state(eq, state)  # warm-up
+    wall, (_, info) = best_of(lambda: newton_steady_state(eq, state))
+    print(
+        f"Newton, Bu = 2, n = 128: {info['iterations']} iterations, "
+        f"{1e3 * wall:.0f} ms, residual {info['residual']:.1e}"
+    )
+
+
+def bisection():
+    start = time.perf_counter()
+    crit = critical_bundling_number(
+        Scene.two_filaments(2.0), 2.0, 2.2, grid_points=128, bu_tol=1e-3
+    )
+    print(
+        f"bisection for the crossing onset, n = 128: bracket "
+        f"[{crit['bracket'][0]:.5f}, {crit['bracket'][1]:.5f}], {crit['runs']} runs, "
+        f"{time.perf_counter() - start:.1f} s"
+    )
+
+
+def playback():
+    with tempfile.TemporaryDirectory() as tmp:
+        run_file = Path(tmp) / "run.h5"
+        solve_scene(
+            Scene.two_filaments(30.0),
+            2.0,
+            grid_points=128,
+            interval=0.05,
+            storage_path=run_file,
+        )
+        start = time.perf_counter()
+        summary = play(run_file, Path(tmp) / "play", movie=True)
+        print(
+            f"playback of a Bu = 30, n = 128 run to t = 2 ({summary['movie_frames']} "
+            f"frames, with movie): {time.perf_counter() - start:.1f} s"
+        )
+
+
+if __name__ == "__main__":
+    factorizations()
+    newton()
+    bisection()
+    playback()
