@@ -18,7 +18,11 @@ bundling takes ``t_bundle`` (some pair first turns by 3 pi from straight); unbun
 ``t_unbundle``, the first moment every pair of a reversed and a co-rotating filament
 turns by less than 3 pi (infinite if it never does), and ``t_half``, when the largest
 such winding has made half of its change to its final value. Times are resolved to
-0.001. Writes ``output/unbundling_<reading>.png``.
+0.001. With six filaments the winding alone misleads (a reversed filament can unwind
+below 3 pi while still touching the bundle, or stay wound while its tip splays out),
+so ``t_separate`` is also measured, the paper's "separation": the first moment the
+smallest distance (over s) between a reversed and a co-rotating filament exceeds
+:data:`SEPARATED`. Writes ``output/unbundling_<reading>.png``.
 
 Run: ``python scripts/unbundling.py [--grid-points 128] [--reading ring|filament]``
 """
@@ -46,21 +50,26 @@ CASES = {  # name: (N, Bu, reversed filaments, 0-based)
     "N=6 two every-other": (6, 40.0, [0, 2]),
     "N=6 two opposite": (6, 40.0, [0, 3]),
 }
+SEPARATED = 0.2  # h0, 20 radii: measured in contact 0.03-0.12, separated 0.3-1
 PREPARE_BU_N = 60.0  # Fig. 10: the ring bundles from straight at Bu_N = 60
 QUICK = {"grid_points": 128, "cases": ("N=2",), "t_end": 0.6}  # tests/test_scripts.py
 
 
-def max_winding(eq, state, pairs) -> float:
+def pair_measures(eq, state, pairs) -> tuple[float, float]:
+    """Largest winding (units of pi) and smallest distance (over s) of `pairs`."""
     pos = eq.filament_positions(state)
-    return max(abs(winding_angle(pos, i, j)) for i, j in pairs) / np.pi
+    wind = max(abs(winding_angle(pos, i, j)) for i, j in pairs) / np.pi
+    dist = min(np.hypot(*(pos[i] - pos[j])).min() for i, j in pairs)
+    return wind, float(dist)
 
 
 def timed_run(scene, t_end, grid_points, pairs, state=None):
-    """Run and record the largest winding (units of pi) of `pairs` over time."""
+    """Run and record the largest winding (units of pi) and the smallest distance of
+    `pairs` over time, rows (t, winding, distance)."""
     eq = make_pde(scene, reduce=False if state is not None else None)
     record = []
     tracker = CallbackTracker(
-        lambda s, t: record.append((t, max_winding(eq, s, pairs))), 0.001
+        lambda s, t: record.append((t, *pair_measures(eq, s, pairs))), 0.001
     )
     run = solve_scene(
         scene,
@@ -118,7 +127,7 @@ def main(
         mixed = [(i, j) for i, j in pairs if signs[i] != signs[j]]
         start = bundle.eq.expand(bundle.state)
         unbundle, rec = timed_run(flipped, t_end, grid_points, mixed, state=start)
-        unbundled = rec[:, 1] < 3
+        unbundled, separated = rec[:, 1] < 3, rec[:, 2] > SEPARATED
         w0, w_end = rec[0, 1], rec[-1, 1]
         half = np.abs(rec[:, 1] - w0) >= abs(w_end - w0) / 2
         results[name] = {
@@ -130,7 +139,11 @@ def main(
             if unbundled.any()
             else np.inf,
             "t_half": float(rec[np.argmax(half), 0]),
+            "t_separate": float(rec[np.argmax(separated), 0])
+            if separated.any()
+            else np.inf,
             "winding_mixed": (float(w0), float(w_end)),
+            "distance_mixed": (float(rec[0, 2]), float(rec[-1, 2])),
             "final": unbundle.summary(),
         }
         ax = fig.add_subplot(1, len(cases), k + 1, projection="3d")
@@ -151,5 +164,6 @@ if __name__ == "__main__":
             f"{r['t_bundle']:.3f} (at Bu_N = {r['bundled_at_bu_n']:g}), start "
             f"{r['start_regime']}; reversed: winding {w0:.2f} -> {w1:.2f} pi, half "
             f"way at t = {r['t_half']:.3f}, below 3 pi at t = {r['t_unbundle']:.3f}; "
-            f"final {r['final']['regime']}, min distance {r['final']['min_distance']:.3f}"
+            f"distance {r['distance_mixed'][0]:.3f} -> {r['distance_mixed'][1]:.3f}, "
+            f"separated at t = {r['t_separate']:.3f}; final {r['final']['regime']}"
         )
