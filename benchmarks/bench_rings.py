@@ -1,13 +1,16 @@
 """Symmetric rings: the full N-filament solve against the reduced one-filament solve.
 
 N = 6 evenly on the circle of diameter h0, from straight to the steady state (to
-t = 3 with the same solver and tolerances), side by side in one run, on n = 128 and
-256 points. The paper's ring number Bu_N = 40 (per filament 8, a steady crossing) and
-the per-filament Bu = 40 (Bu_N = 200, a bundle) are both run. Wall times are the best
-of three after a warm-up run (one-time set-up not counted; a full solve over 2 s is
-run once). Accuracy: the final bending energies of the two solves.
+t = 3 with the same solver and tolerances), side by side in one run, on n = 128, 256,
+512 and 1024 points. The paper's ring number Bu_N = 40 (per filament 8, a steady
+crossing) and the per-filament Bu = 40 (Bu_N = 200, a bundle) are both run. Wall
+times are the best of three after a warm-up run (one-time set-up not counted; a full
+solve over 2 s is run once). Accuracy: the final bending energies of the two solves. Also printed: the
+accepted steps and the wall time per step, which show where the ratio comes from (the
+full solve's cost per step grows with n through its LU; the reduced one's is mostly a
+fixed overhead per step).
 
-    python benchmarks/bench_rings.py [--grid-points 128 256]
+    python benchmarks/bench_rings.py [--grid-points 128 256 512 1024]
 """
 
 from __future__ import annotations
@@ -25,12 +28,12 @@ from bundling_pde.scene import Scene
 def solve(scene, reduce, n, t_end=3.0):
     eq = make_pde(scene, reduce=reduce)
     state = eq.get_initial_state(n)
-    kwargs = dict(solver="rosenbrock", tracker=None, backend="numpy")
+    kwargs = dict(solver="rosenbrock", tracker=None, backend="numpy", ret_info=True)
     eq.solve(state, 1e-3, dt=1e-6, **kwargs)  # warm-up
-    wall, out = best_of(
+    wall, (out, info) = best_of(
         lambda: eq.solve(state, t_end, dt=1e-6, rtol=1e-4, atol=1e-6, **kwargs)
     )
-    return wall, eq, out
+    return wall, eq, out, info["solver"]["steps"]
 
 
 def main(grids):
@@ -39,15 +42,17 @@ def main(grids):
         "Bu_j = 40 (Bu_N = 200)": Scene.ring(6, 40.0),
     }
     for n, (name, scene) in ((n, case) for n in grids for case in cases.items()):
-        wall_red, eq_red, red = solve(scene, True, n)
-        wall_full, eq_full, full = solve(scene, False, n)
+        wall_red, eq_red, red, steps_red = solve(scene, True, n)
+        wall_full, eq_full, full, steps_full = solve(scene, False, n)
         e_red = eq_red.bending_energy(red)
         e_full = eq_full.bending_energy(full)
         print(
-            f"n = {n}, N = 6, {name}: reduced {wall_red:.3f} s "
-            f"({classify_regime(eq_red.filament_positions(red))}, E_b {e_red[0]:.3f}), "
-            f"full {wall_full:.3f} s "
-            f"({classify_regime(eq_full.filament_positions(full))}, E_b "
+            f"n = {n}, N = 6, {name}: reduced {wall_red:.3f} s, {steps_red} steps "
+            f"({1e3 * wall_red / steps_red:.2f} ms each; "
+            f"{classify_regime(eq_red.filament_positions(red))}, E_b {e_red[0]:.3f}), "
+            f"full {wall_full:.3f} s, {steps_full} steps "
+            f"({1e3 * wall_full / steps_full:.2f} ms each; "
+            f"{classify_regime(eq_full.filament_positions(full))}, E_b "
             f"{e_full.min():.3f}..{e_full.max():.3f}); full / reduced = "
             f"{wall_full / wall_red:.1f}"
         )
@@ -55,5 +60,7 @@ def main(grids):
 
 if __name__ == "__main__":
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--grid-points", type=int, nargs="*", default=[128, 256])
+    parser.add_argument(
+        "--grid-points", type=int, nargs="*", default=[128, 256, 512, 1024]
+    )
     main(parser.parse_args().grid_points)

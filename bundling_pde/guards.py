@@ -43,6 +43,8 @@ exits with status 1.
 
 from __future__ import annotations
 
+from functools import lru_cache
+
 import numpy as np
 
 
@@ -98,13 +100,17 @@ def separations(positions: np.ndarray) -> np.ndarray:
     Returns:
         :class:`~numpy.ndarray`: shape (P, 2, n), pairs in the order (1,2), (1,3), ...
     """
-    num = len(positions)
-    idx_a, idx_b = np.triu_indices(num, k=1)
+    idx_a, idx_b = _pair_indices(len(positions))
     return positions[idx_a] - positions[idx_b]
 
 
+@lru_cache(maxsize=64)
+def _pair_indices(num: int) -> tuple[np.ndarray, np.ndarray]:
+    return np.triu_indices(num, k=1)
+
+
 def _pair(num: int, index: int) -> tuple[int, int]:
-    idx_a, idx_b = np.triu_indices(num, k=1)
+    idx_a, idx_b = _pair_indices(num)
     return int(idx_a[index]) + 1, int(idx_b[index]) + 1
 
 
@@ -153,10 +159,10 @@ def check_positions(
     if len(sep) == 0:
         return sep
     radius = eps_a / eps_h
-    dist = np.sqrt((sep**2).sum(axis=1))
-    pair, i = np.unravel_index(np.argmin(dist), dist.shape)
-    if dist[pair, i] < contact_distance(eps_a, eps_h):
-        d = float(dist[pair, i])
+    dist2 = sep[:, 0] ** 2 + sep[:, 1] ** 2
+    if dist2.min() < contact_distance(eps_a, eps_h) ** 2:
+        pair, i = np.unravel_index(np.argmin(dist2), dist2.shape)
+        d = float(np.sqrt(dist2[pair, i]))
         coeff = bending_coefficient(d, eps_a, eps_h)
         a, b = _pair(num, pair)
         raise ContactError(
@@ -167,7 +173,7 @@ def check_positions(
             "stronger repulsion or a smaller Bu)"
         )
     if previous is not None and previous.shape == sep.shape:
-        flipped = (previous * sep).sum(axis=1) < 0
+        flipped = previous[:, 0] * sep[:, 0] + previous[:, 1] * sep[:, 1] < 0
         if np.any(flipped):
             closest = np.where(flipped, _segment_min_distance(previous, sep), np.inf)
             pair, i = np.unravel_index(np.argmin(closest), closest.shape)

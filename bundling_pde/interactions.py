@@ -11,9 +11,10 @@ For a pair with in-plane separation :math:`\boldsymbol\Delta = \mathbf{r}_i -
     \text{stokeslet coefficient:}\quad
         \mathcal{L} = \frac{\ln(\epsilon_h d)}{\ln \epsilon_a}.
 
-Arrays hold the two in-plane components along the first axis and the grid along the
-last. Every derivative is with respect to :math:`\boldsymbol\Delta` and has shape
-(2, 2, n).
+Separations have shape (..., 2, n): any leading axes (e.g. one per pair), then the
+two in-plane components, then the grid; squared distances and coefficients have shape
+(..., n) and scalars multiply pair by pair. Every derivative is with respect to
+:math:`\boldsymbol\Delta` and has shape (..., 2, 2, n).
 """
 
 from __future__ import annotations
@@ -26,24 +27,25 @@ r""":class:`numpy.ndarray`: the map :math:`\mathbf{v} \mapsto \mathbf{e}_z \time
 
 
 def cross_z(delta: np.ndarray) -> np.ndarray:
-    r""":math:`\mathbf{e}_z \times \boldsymbol\Delta` for an array of shape (2, ...)."""
+    r""":math:`\mathbf{e}_z \times \boldsymbol\Delta` for an array of shape (..., 2, n)."""
     out = np.empty_like(delta)
-    out[0] = -delta[1]
-    out[1] = delta[0]
+    out[..., 0, :] = -delta[..., 1, :]
+    out[..., 1, :] = delta[..., 0, :]
     return out
 
 
-def rotlet(delta: np.ndarray, d2: np.ndarray, bu) -> np.ndarray:
+def rotlet(delta: np.ndarray, d2: np.ndarray, bu=1.0) -> np.ndarray:
     r""":math:`\mathrm{Bu}\, \mathbf{e}_z \times \boldsymbol\Delta / d^2`."""
-    return bu * cross_z(delta) / d2
+    return bu * (cross_z(delta) / d2[..., None, :])
 
 
-def rotlet_derivative(delta: np.ndarray, d2: np.ndarray, bu) -> np.ndarray:
+def rotlet_derivative(delta: np.ndarray, d2: np.ndarray, bu=1.0) -> np.ndarray:
     r""":math:`\mathrm{Bu}\,[\mathsf{J}/d^2 - 2 (\mathsf{J}\boldsymbol\Delta)
     \boldsymbol\Delta^\top / d^4]`, with :math:`\mathsf{J}` the rotation by 90°."""
     jd = cross_z(delta)
-    out = -2 * jd[:, None, :] * delta[None, :, :] / d2**2
-    out += ROTATION[:, :, None] / d2
+    inv = 1 / d2[..., None, None, :]
+    out = -2 * jd[..., :, None, :] * delta[..., None, :, :] * inv**2
+    out += ROTATION[:, :, None] * inv
     return bu * out
 
 
@@ -57,8 +59,9 @@ def repulsion_derivative(
 ) -> np.ndarray:
     r"""Derivative of :math:`g \boldsymbol\Delta`: :math:`g\,[\mathsf{I} - (q+2)
     \boldsymbol\Delta\boldsymbol\Delta^\top/d^2]`."""
-    g = repulsion_factor(d2, amplitude, q)
-    out = -(q + 2) * delta[:, None, :] * delta[None, :, :] / d2
+    g = repulsion_factor(d2, amplitude, q)[..., None, None, :]
+    out = -(q + 2) * delta[..., :, None, :] * delta[..., None, :, :]
+    out /= d2[..., None, None, :]
     out += np.eye(2)[:, :, None]
     return g * out
 

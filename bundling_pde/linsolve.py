@@ -12,7 +12,7 @@ once and then, per step, only moves values:
   LAPACK's banded LU (``dgbtrf``, :math:`O(n\,b^2)`); otherwise by SuperLU
   (``splu``). Filaments couple only at the same arclength (and through the
   seven-point fourth difference), so the bandwidth is about 14 N for N filaments;
-  on this machine the banded LU was 1.2 to 2.5 times faster than SuperLU for N = 2
+  on this machine the banded LU was 1.8 to 3.4 times faster than SuperLU for N = 2
   to 10 filaments on 64 to 256 points (bandwidths 24 to 154;
   ``python benchmarks/bench_timings.py``).
 
@@ -76,12 +76,13 @@ class ShiftedFactorizer:
         self.banded = self.method == "banded" or kl + ku <= self.max_band
         if self.banded:
             self._perm, self._kl, self._ku = perm, kl, ku
+            # LAPACK's band storage, in Fortran order so that dgbtrf needs no copy
             self._band_shape = (2 * kl + ku + 1, size)
             self._band_index = np.ravel_multi_index(
-                (kl + ku + prow - pcol, pcol), self._band_shape
+                (kl + ku + prow - pcol, pcol), self._band_shape, order="F"
             )
             self._band_diag = np.ravel_multi_index(
-                (np.full(size, kl + ku), np.arange(size)), self._band_shape
+                (np.full(size, kl + ku), np.arange(size)), self._band_shape, order="F"
             )
 
     def _same_pattern(self, jac: sparse.csc_matrix) -> bool:
@@ -94,16 +95,17 @@ class ShiftedFactorizer:
 
     def __call__(self, jac: sparse.spmatrix, c: float):
         """Factorise :math:`I - c\\,J`; returns ``solve(b)``."""
-        jac = sparse.csc_matrix(jac)
-        jac.sum_duplicates()
-        jac.sort_indices()
+        if jac.format != "csc":
+            jac = sparse.csc_matrix(jac)
+        jac.sum_duplicates()  # canonical (sorted, no duplicates); no-op if already so
         if not self._same_pattern(jac):
             self._analyse(jac)
         size = jac.shape[0]
         if self.banded:
-            band = np.zeros(self._band_shape)
-            band.flat[self._band_index] = -c * jac.data
-            band.flat[self._band_diag] += 1.0
+            band = np.zeros(self._band_shape, order="F")
+            flat = band.reshape(-1, order="F")  # a view
+            flat[self._band_index] = -c * jac.data
+            flat[self._band_diag] += 1.0
             lu, piv, info = lapack.dgbtrf(band, self._kl, self._ku, overwrite_ab=1)
             if info != 0:
                 raise RuntimeError(f"banded LU: matrix is singular (info = {info})")

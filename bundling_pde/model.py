@@ -91,11 +91,13 @@ class BundlingPDE(PDEBase):
             if scene.repulsion_active
             else 0.0
         )
-        self._pairs = [
-            (a, b)
-            for a in range(scene.num_filaments)
-            for b in range(a + 1, scene.num_filaments)
-        ]
+        nf = scene.num_filaments
+        self._pairs = np.array(
+            [(a, b) for a in range(nf) for b in range(a + 1, nf)], dtype=int
+        ).reshape(-1, 2)
+        # scatter of pair terms onto filaments: rate[a] += X_k, rate[b] += Y_k
+        self._onto_a = np.eye(nf)[:, self._pairs[:, 0]]  # (N, P)
+        self._onto_b = np.eye(nf)[:, self._pairs[:, 1]]
 
     def bundling_numbers(self, t: float) -> np.ndarray:
         """Bundling number of every filament at time `t` (constant here; a subclass
@@ -129,29 +131,46 @@ class BundlingPDE(PDEBase):
         return rate
 
     def rate_array(self, data: np.ndarray, t: float = 0) -> np.ndarray:
-        """The numpy right-hand side on a raw state array (shape of ``state.data``)."""
+        """The numpy right-hand side on a raw state array (shape of ``state.data``).
+
+        The pair terms are evaluated for all pairs a < b at once (arrays with a leading
+        pair axis) and scattered onto the filaments."""
         scene = self.scene
         n = data.shape[-1]
-        op = clamped_free_operators(n)
         pos = data.reshape(scene.num_filaments, 2, n)
-        d4r = op.fourth_derivative(pos, scene.bases)
-        rate = -d4r
-        bu = self.bundling_numbers(t)
-        ln_a = math.log(scene.eps_a)
-        for a, b in self._pairs:
-            delta = pos[a] - pos[b]
-            d2 = delta[0] ** 2 + delta[1] ** 2
-            rate[a] += ia.rotlet(delta, d2, bu[b])
-            rate[b] -= ia.rotlet(delta, d2, bu[a])
-            if scene.bending_coupling:
-                coeff = (math.log(scene.eps_h) + 0.5 * np.log(d2)) / ln_a
-                rate[a] -= coeff * d4r[b]
-                rate[b] -= coeff * d4r[a]
-            if self._rep_amp:
-                force = ia.repulsion_factor(d2, self._rep_amp, self._rep_q) * delta
-                rate[a] += force
-                rate[b] -= force
+        d4r = clamped_free_operators(n).fourth_derivative(pos, scene.bases)
+        if not len(self._pairs):
+            return -d4r.reshape(data.shape)
+        a, b = self._pairs.T
+        bu = np.asarray(self.bundling_numbers(t), dtype=float)
+        delta = pos[a] - pos[b]  # (P, 2, n)
+        d2 = delta[:, 0] ** 2 + delta[:, 1] ** 2
+        rot = ia.rotlet(delta, d2)
+        on_a = rot * bu[b, None, None]  # rate[a] += on_a, rate[b] += on_b
+        on_b = rot * -bu[a, None, None]
+        if scene.bending_coupling:
+            coeff = self._coupling(d2)[:, None, :]
+            on_a -= coeff * d4r[b]
+            on_b -= coeff * d4r[a]
+        if self._rep_amp:
+            force = ia.repulsion_factor(d2, self._rep_amp, self._rep_q)[:, None] * delta
+            on_a += force
+            on_b -= force
+        rate = self._scatter(on_a, on_b) - d4r
         return rate.reshape(data.shape)
+
+    def _coupling(self, d2: np.ndarray) -> np.ndarray:
+        r"""Stokeslet coefficient :math:`\mathcal{L} = \ln(\epsilon_h d) / \ln
+        \epsilon_a` from the squared distances `d2`."""
+        scene = self.scene
+        return (math.log(scene.eps_h) + 0.5 * np.log(d2)) / math.log(scene.eps_a)
+
+    def _scatter(self, on_a: np.ndarray, on_b: np.ndarray) -> np.ndarray:
+        """Sum pair terms (P, ...) onto the filaments: (N, ...)."""
+        shape = on_a.shape[1:]
+        flat = self._onto_a @ on_a.reshape(len(on_a), -1)
+        flat += self._onto_b @ on_b.reshape(len(on_b), -1)
+        return flat.reshape((-1, *shape))
 
     def make_evolution_rate(self, state: FieldCollection, backend) -> Callable:
         """Compiled right-hand side for py-pde's numba backend.
@@ -189,60 +208,72 @@ class BundlingPDE(PDEBase):
     # -- Jacobian --------------------------------------------------------------------
     def jacobian(self, state_data: np.ndarray, t: float = 0) -> sparse.csc_matrix:
         r"""Sparse Jacobian :math:`\partial \dot{\mathbf{r}} / \partial \mathbf{r}` of
-        the flattened state (the ordering of ``state.data.ravel()``)."""
+        the flattened state (the ordering of ``state.data.ravel()``).
+
+        Its values are computed for all pairs at once, in the order of the pattern of
+        :meth:`_jacobian_pattern`, which is built once per grid."""
         scene = self.scene
         nf = scene.num_filaments
-        data = np.asarray(state_data).reshape(2 * nf, -1)
-        n = data.shape[-1]
-        op = clamped_free_operators(n)
-        pos = data.reshape(nf, 2, n)
-        d4 = op.d4.tocoo()
-        rows, cols, vals = [], [], []
-        for r in range(2 * nf):  # bending of every filament and component
-            rows.append(r * n + d4.row)
-            cols.append(r * n + d4.col)
-            vals.append(-d4.data)
-        grid_idx = np.arange(n)
-
-        def add_point(p, q, mat):  # mat: (2, 2, n) block, filament p row, q column
-            for c1 in range(2):
-                for c2 in range(2):
-                    rows.append((2 * p + c1) * n + grid_idx)
-                    cols.append((2 * q + c2) * n + grid_idx)
-                    vals.append(mat[c1, c2])
-
-        bu = self.bundling_numbers(t)
-        ln_a = math.log(scene.eps_a)
-        d4r = op.fourth_derivative(pos, scene.bases) if scene.bending_coupling else None
-        for a, b in self._pairs:
+        n = np.asarray(state_data).shape[-1]
+        pos = np.asarray(state_data).reshape(nf, 2, n)
+        assembler, d4 = self._jacobian_pattern(n)
+        vals = [np.tile(-d4.data, 2 * nf)]  # bending of every filament and component
+        if len(self._pairs):
+            a, b = self._pairs.T
+            bu = np.asarray(self.bundling_numbers(t), dtype=float)
             delta = pos[a] - pos[b]
-            d2 = delta[0] ** 2 + delta[1] ** 2
-            ka = ia.rotlet_derivative(delta, d2, bu[b])  # of rate[a] wrt delta
-            kb = -ia.rotlet_derivative(delta, d2, bu[a])  # of rate[b] wrt delta
+            d2 = delta[:, 0] ** 2 + delta[:, 1] ** 2
+            rot = ia.rotlet_derivative(delta, d2)  # (P, 2, 2, n), wrt delta
+            ka = rot * bu[b, None, None, None]  # of rate[a]
+            kb = rot * -bu[a, None, None, None]  # of rate[b]
             if self._rep_amp:
                 rep = ia.repulsion_derivative(delta, d2, self._rep_amp, self._rep_q)
-                ka = ka + rep
-                kb = kb - rep
+                ka += rep
+                kb -= rep
             if scene.bending_coupling:
-                dlog = delta / (d2 * ln_a)  # gradient of the coefficient wrt delta
-                ka = ka - d4r[b][:, None, :] * dlog[None, :, :]
-                kb = kb - d4r[a][:, None, :] * dlog[None, :, :]
-                coeff = (math.log(scene.eps_h) + 0.5 * np.log(d2)) / ln_a
-                for p, q in ((a, b), (b, a)):
-                    for c in range(2):
-                        rows.append((2 * p + c) * n + d4.row)
-                        cols.append((2 * q + c) * n + d4.col)
-                        vals.append(-coeff[d4.row] * d4.data)
-            add_point(a, a, ka)
-            add_point(a, b, -ka)
-            add_point(b, a, kb)
-            add_point(b, b, -kb)
+                op = clamped_free_operators(n)
+                d4r = op.fourth_derivative(pos, scene.bases)
+                # the coefficient's gradient wrt delta is delta / (d2 ln eps_a)
+                dlog = delta / (d2[:, None] * math.log(scene.eps_a))
+                ka -= d4r[b][:, :, None, :] * dlog[:, None, :, :]
+                kb -= d4r[a][:, :, None, :] * dlog[:, None, :, :]
+                coupling = -self._coupling(d2)[:, d4.row] * d4.data  # (P, nnz)
+                vals.append(np.repeat(coupling, 4, axis=0).ravel())
+            vals.append(np.stack([ka, -ka, kb, -kb], axis=1).ravel())
+        return assembler.assemble(np.concatenate(vals))
+
+    def _jacobian_pattern(self, n: int) -> tuple[PatternAssembler, sparse.coo_matrix]:
+        """The Jacobian's pattern on `n` points and the fourth difference as triplets.
+
+        Triplets in this order: bending of every filament and component; if the
+        scene couples bending, for each pair (a, b) the blocks (a, b) and (b, a) of
+        each component; for each pair the 2 x 2 point blocks (a, a), (a, b), (b, a),
+        (b, b), components (x, x), (x, y), (y, x), (y, y)."""
         key = ("jacobian", n)
-        if key not in self._cache:  # the pattern depends only on n and the scene
-            self._cache[key] = PatternAssembler(
-                np.concatenate(rows), np.concatenate(cols), (2 * nf * n, 2 * nf * n)
+        if key not in self._cache:
+            nf = self.scene.num_filaments
+            d4 = clamped_free_operators(n).d4.tocoo()
+            idx = np.arange(n)
+            rows = [r * n + d4.row for r in range(2 * nf)]
+            cols = [r * n + d4.col for r in range(2 * nf)]
+            if self.scene.bending_coupling:
+                for a, b in self._pairs:
+                    for p, q in ((a, b), (b, a)):
+                        for c in range(2):
+                            rows.append((2 * p + c) * n + d4.row)
+                            cols.append((2 * q + c) * n + d4.col)
+            for a, b in self._pairs:
+                for p, q in ((a, a), (a, b), (b, a), (b, b)):
+                    for c1 in range(2):
+                        for c2 in range(2):
+                            rows.append((2 * p + c1) * n + idx)
+                            cols.append((2 * q + c2) * n + idx)
+            size = 2 * nf * n
+            assembler = PatternAssembler(
+                np.concatenate(rows), np.concatenate(cols), (size, size)
             )
-        return self._cache[key].assemble(np.concatenate(vals))
+            self._cache[key] = (assembler, d4)
+        return self._cache[key]
 
     def make_scipy_jacobian(self, state: FieldCollection) -> Callable:
         """The Jacobian in SciPy's ``jac(t, y)`` convention, for py-pde's ScipySolver.

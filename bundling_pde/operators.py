@@ -32,7 +32,7 @@ its order on a manufactured solution and the order of the solution it produces.
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from functools import lru_cache
 
 import numpy as np
@@ -90,6 +90,7 @@ class ClampedFreeOperators:
     d2: sparse.csr_matrix
     d4_bands: np.ndarray
     tip_weights: np.ndarray
+    _blocks: dict = field(default_factory=dict, compare=False, repr=False)
 
     def tip_value(self, u: np.ndarray) -> np.ndarray:
         """Value at the free end s = 1 of the ghost polynomial (last axis of `u`)."""
@@ -102,17 +103,21 @@ class ClampedFreeOperators:
             u (:class:`numpy.ndarray`): values, grid along the last axis
             u_end: clamped values at s = 0, broadcastable to ``u.shape[:-1]``
         """
-        return _apply(self.d4, u - np.expand_dims(u_end, -1))
+        return self._apply("d4", u - np.expand_dims(u_end, -1))
 
     def second_derivative(self, u: np.ndarray, u_end: np.ndarray | float) -> np.ndarray:
         r"""Apply :math:`\partial_s^2` to the rows of `u` clamped at `u_end`."""
-        return _apply(self.d2, u - np.expand_dims(u_end, -1))
+        return self._apply("d2", u - np.expand_dims(u_end, -1))
 
-
-def _apply(mat: sparse.csr_matrix, u: np.ndarray) -> np.ndarray:
-    """Apply `mat` along the last axis of `u`."""
-    flat = u.reshape(-1, u.shape[-1])
-    return (mat @ flat.T).T.reshape(u.shape)
+    def _apply(self, name: str, u: np.ndarray) -> np.ndarray:
+        """Apply operator `name` along the last axis of `u`: one sparse product with
+        the block-diagonal operator of all rows (cached per number of rows)."""
+        rows = u.size // self.n
+        key = (name, rows)
+        if key not in self._blocks:
+            mat = getattr(self, name)
+            self._blocks[key] = sparse.kron(sparse.identity(rows), mat, format="csr")
+        return (self._blocks[key] @ u.reshape(-1)).reshape(u.shape)
 
 
 @lru_cache(maxsize=32)

@@ -92,6 +92,9 @@ class RingPDE(PDEBase):
             else 0.0
         )
         self._base = np.ascontiguousarray(scene.bases[:1])
+        theta = 2 * np.pi * np.arange(num) / num
+        c, s = np.cos(theta), np.sin(theta)
+        self._rotations = np.moveaxis(np.array([[c, -s], [s, c]]), -1, 0)  # (N, 2, 2)
 
     def get_initial_state(self, grid: CartesianGrid | int) -> FieldCollection:
         """Filament 1 straight, on `grid` (a grid or its number of points)."""
@@ -172,19 +175,20 @@ class RingPDE(PDEBase):
         """Sparse Jacobian of the flattened state (x1 then y1)."""
         r = np.asarray(state_data).reshape(2, -1)
         n = r.shape[-1]
-        op = clamped_free_operators(n)
-        d4r = op.fourth_derivative(r, self._base[0])
-        rho2 = r[0] ** 2 + r[1] ** 2
-        coeff, dcoeff = self._coefficient(rho2)
-        point = ia.rotlet_derivative(r, rho2, self._rotlet)
-        if self._rep_amp:
-            point = point + ia.repulsion_derivative(r, rho2, self._rep_amp, self._rep_q)
-        # -d(coeff)/dr * d4r: coefficient depends on rho2, d(rho2)/dr = 2 r
-        point = point - d4r[:, None, :] * (2 * dcoeff * r)[None, :, :]
         assembler, d4 = self._jacobian_pattern(n)
-        bending = -np.broadcast_to(coeff, (n,))[d4.row] * d4.data
-        vals = [bending, bending] + [point[c1, c2] for c1, c2 in _BLOCKS]
-        return assembler.assemble(np.concatenate(vals))
+        rho2 = r[0] ** 2 + r[1] ** 2
+        point = ia.rotlet_derivative(r, rho2, self._rotlet)  # (2, 2, n)
+        if self._rep_amp:
+            point += ia.repulsion_derivative(r, rho2, self._rep_amp, self._rep_q)
+        bending = -d4.data
+        if self.scene.bending_coupling:
+            coeff, dcoeff = self._coefficient(rho2)
+            d4r = clamped_free_operators(n).fourth_derivative(r, self._base[0])
+            # -d4r dK/dr: the coefficient depends on rho2, d(rho2)/dr = 2 r
+            point -= d4r[:, None, :] * (2 * dcoeff * r)[None, :, :]
+            bending = bending * coeff[d4.row]
+        # values in the order of the pattern: bending of x, of y, point blocks _BLOCKS
+        return assembler.assemble(np.concatenate([bending, bending, point.ravel()]))
 
     def _jacobian_pattern(self, n: int) -> tuple[PatternAssembler, sparse.coo_matrix]:
         """The Jacobian's pattern on `n` points (bending of x, of y, then the 2 x 2
@@ -222,10 +226,7 @@ class RingPDE(PDEBase):
         other together with the adjacent one, which is the closest."""
         if count is None:
             count = 2
-        r = np.asarray(state_data).reshape(2, -1)
-        theta = 2 * np.pi * np.arange(count) / self.num_filaments
-        c, s = np.cos(theta)[:, None], np.sin(theta)[:, None]
-        return np.stack([c * r[0] - s * r[1], s * r[0] + c * r[1]], axis=1)
+        return self._rotations[:count] @ np.asarray(state_data).reshape(2, -1)
 
     def make_post_step_hook(self, state: FieldCollection, backend="numpy"):
         """py-pde's post-step hook: the guard rails of :mod:`bundling_pde.guards`

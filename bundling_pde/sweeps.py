@@ -21,7 +21,7 @@ cores. Going up, energy jumps between 2.0 and 2.125 (bent -> crossing) and betwe
 40.05 and 41.475 (crossing -> bundled); coming down between 10.125 and 8.7
 (bundled -> crossing) and between 1.625 and 1.5 (crossing -> bent); paper: 2.1, 42,
 10, 1.5; continuation folds 2.1078, 40.34, 9.825, 1.513. The bisection in time
-stepping brackets the crossing onset in [2.10781, 2.10859] (9 runs, 1.1 s with
+stepping brackets the crossing onset in [2.10781, 2.10859] (9 runs, 0.8 s with
 ``python benchmarks/bench_timings.py``), the continuation fold being 2.10783.
 
 .. autosummary::

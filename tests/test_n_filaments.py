@@ -80,6 +80,31 @@ def test_unbundling_is_faster_than_bundling():
     assert 0 < t_unbundle < t_bundle / 5
 
 
+def test_one_reversed_filament_of_six_stays_in_the_bundle():
+    """N = 6 at Bu_j = 40 with one motor reversed (Fig. 13a): the rotlet on a filament
+    carries the source's Bu, so the reversed filament still feels the swirl of the
+    five others and ends in a steady state still wound and in contact (measured
+    0.038-0.039 h0, 6.9-7.0 pi at n = 64, 96), unlike the pair, which separates."""
+    scene = Scene.ring(6, 40.0)
+    bundle = solve_scene(scene, 3.0, grid_points=64, steady_tol=1e-5)
+    assert bundle.summary()["regime"] == "bundled"
+    signs = np.ones(6)
+    signs[0] = -1
+    run = solve_scene(
+        scene.with_bundling_number(40 * signs),
+        2.0,
+        grid_points=64,
+        state=bundle.eq.expand(bundle.state),
+        steady_tol=1e-5,
+        reduce=False,
+    )
+    assert run.steady.reached
+    pos = run.positions
+    dist = min(np.hypot(*(pos[0] - pos[j])).min() for j in range(1, 6))
+    wind = max(abs(winding_angle(pos, 0, j)) for j in range(1, 6)) / np.pi
+    assert dist < 0.1 and wind > 3
+
+
 def test_asymmetric_closest_pair_bundles_first_then_with_the_third():
     """Paper Fig. 11, bases [0, -0.05 L], [0, 0.25 L], [0, 0.05 L] at Bu = 30, read
     with eps_h = 0.3 (the largest spacing, h0 = 0.3 L; see scripts/n_filaments.py):

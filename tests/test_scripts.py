@@ -63,9 +63,13 @@ def check_playback_demo(result, out):
 
 
 def check_unbundling(result, out):
-    """N = 2 at Bu = 50: reversing one motor unwraps far faster than bundling."""
+    """N = 2 at Bu = 50: reversing one motor unwraps far faster than bundling, and
+    the pair separates (from contact to beyond 0.2 h0) before it had bundled."""
     r = result["N=2"]
     assert 0 < r["t_unbundle"] < r["t_bundle"] / 5
+    start, end = r["distance_mixed"]
+    assert start < 0.1 < 0.5 < end
+    assert r["t_separate"] < r["t_bundle"]
 
 
 def check_n_filaments(result, out):
