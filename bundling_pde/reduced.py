@@ -217,15 +217,13 @@ class RingPDE(PDEBase):
     check_guards: bool = True
     """bool: check finiteness, contact and crossing after every step"""
 
-    def _positions_of(self, state_data: np.ndarray, count: int | None = None):
+    def _positions_of(self, state_data: np.ndarray, count: int = 2) -> np.ndarray:
         r"""Positions (count, 2, n) of filaments 1 to `count`.
 
         The default, 2, is what the guards need: every separation in the ring,
         :math:`\mathbf{r}_1 - \mathbf{r}_j = (I - R_j)\,\mathbf{r}_1`, is a scaled
         rotation of :math:`\mathbf{r}_1`, so all pairs touch or pass through each
         other together with the adjacent one, which is the closest."""
-        if count is None:
-            count = 2
         return self._rotations[:count] @ np.asarray(state_data).reshape(2, -1)
 
     def make_post_step_hook(self, state: FieldCollection, backend="numpy"):

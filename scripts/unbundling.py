@@ -36,7 +36,7 @@ import matplotlib.pyplot as plt
 import numpy as np
 from pde import CallbackTracker
 
-from bundling_pde.diagnostics import winding_angle
+from bundling_pde.diagnostics import pair_distances, winding_angle
 from bundling_pde.plotting import plot_shapes_3d, save_figure
 from bundling_pde.run import make_pde, solve_scene
 from bundling_pde.scene import Scene
@@ -59,7 +59,8 @@ def pair_measures(eq, state, pairs) -> tuple[float, float]:
     """Largest winding (units of pi) and smallest distance (over s) of `pairs`."""
     pos = eq.filament_positions(state)
     wind = max(abs(winding_angle(pos, i, j)) for i, j in pairs) / np.pi
-    dist = min(np.hypot(*(pos[i] - pos[j])).min() for i, j in pairs)
+    dists = pair_distances(pos)
+    dist = min(dists[pair].min() for pair in pairs)
     return wind, float(dist)
 
 

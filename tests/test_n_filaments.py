@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 from pde import CallbackTracker
 
-from bundling_pde.diagnostics import winding_angle
+from bundling_pde.diagnostics import pair_distances, winding_angle
 from bundling_pde.protocols import ProtocolPDE, RotationProtocol
 from bundling_pde.run import make_pde, solve_scene
 from bundling_pde.scene import Scene
@@ -100,7 +100,8 @@ def test_one_reversed_filament_of_six_stays_in_the_bundle():
     )
     assert run.steady.reached
     pos = run.positions
-    dist = min(np.hypot(*(pos[0] - pos[j])).min() for j in range(1, 6))
+    dists = pair_distances(pos)
+    dist = min(dists[(0, j)].min() for j in range(1, 6))
     wind = max(abs(winding_angle(pos, 0, j)) for j in range(1, 6)) / np.pi
     assert dist < 0.1 and wind > 3
 
