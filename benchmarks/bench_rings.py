@@ -5,10 +5,11 @@ t = 3 with the same solver and tolerances), side by side in one run, on n = 128,
 512 and 1024 points. The paper's ring number Bu_N = 40 (per filament 8, a steady
 crossing) and the per-filament Bu = 40 (Bu_N = 200, a bundle) are both run. Wall
 times are the best of three after a warm-up run (one-time set-up not counted; a full
-solve over 2 s is run once). Accuracy: the final bending energies of the two solves. Also printed: the
-accepted steps and the wall time per step, which show where the ratio comes from (the
-full solve's cost per step grows with n through its LU; the reduced one's is mostly a
-fixed overhead per step).
+solve over 2 s is run once). Accuracy: the final bending energies of the two solves;
+steadiness: the full solve's final max |rate| (at n = 1024 the round-off floor,
+16 eps n^4 |r|, is about 4e-3). Also printed: the accepted steps and the wall time per
+step, which show where the ratio comes from (the full solve's cost per step grows
+with n through its LU; the reduced one's is mostly a fixed overhead per step).
 
     python benchmarks/bench_rings.py [--grid-points 128 256 512 1024]
 """
@@ -17,6 +18,7 @@ from __future__ import annotations
 
 import argparse
 
+import numpy as np
 from budget import best_of
 
 import bundling_pde.solver  # noqa: F401
@@ -53,7 +55,8 @@ def main(grids):
             f"full {wall_full:.3f} s, {steps_full} steps "
             f"({1e3 * wall_full / steps_full:.2f} ms each; "
             f"{classify_regime(eq_full.filament_positions(full))}, E_b "
-            f"{e_full.min():.3f}..{e_full.max():.3f}); full / reduced = "
+            f"{e_full.min():.3f}..{e_full.max():.3f}, max |rate| "
+            f"{np.abs(eq_full.rate_array(full.data)).max():.1e}); full / reduced = "
             f"{wall_full / wall_red:.1f}"
         )
 
