@@ -20,7 +20,7 @@ with clamped base, :math:`x = 0`, :math:`y = -1/2`, :math:`\partial_s x =
 * Two-dimensional toy model of two elastically tethered rotating cylinders:
   :func:`toy_model_rate`, :func:`toy_model_steady_states`,
   :func:`toy_model_trajectory`, :data:`TOY_MODEL_CRITICAL_B`.
-* Continuous tip model (Eqs. `linear` - `Bulimit`, Fig. 18):
+* Continuous tip model (Eqs. `linear` - `Bulimit`, Fig. 17):
   :func:`tip_stiffnesses`, :func:`tip_model_x`, :func:`tip_model_distance`,
   :func:`tip_model_bundling_number`, :func:`tip_model_critical`.
 * Heuristic estimate of the crossing-to-bundling transition:
@@ -528,7 +528,7 @@ def tip_model_critical(
     num_scan: int = 1001,
     xatol: float = 1e-12,
 ) -> tuple[float, float, float, float]:
-    r"""Largest Bundling number with a steady state in the tip model (Fig. 18).
+    r"""Largest Bundling number with a steady state in the tip model (Fig. 17).
 
     :math:`\mathrm{Bu}(y)` of :func:`tip_model_bundling_number` is maximised over
     :math:`-1/2 < y < 0`: a coarse scan locates the maximum, which is then refined by

@@ -1,5 +1,5 @@
 r"""The paper's analytical ansatz (Eq. ``guess``) and its linear stability
-(Eq. ``eq:linear``, Fig. 16), beside the exact spectrum of the numerical steady state.
+(Eq. ``eq:linear``, Fig. 15), beside the exact spectrum of the numerical steady state.
 
 **Ansatz.** The small-Bu solution at :math:`\mathrm{Bu}_o = 1`,
 :math:`(x_o, y_o)` (:func:`~bundling_pde.analysis.small_bu_shape`), has its minimum

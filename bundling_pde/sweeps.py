@@ -1,4 +1,4 @@
-r"""Hysteresis by time stepping (the paper's Fig. 8) and critical Bu by bisection.
+r"""Hysteresis by time stepping (the paper's Fig. 7) and critical Bu by bisection.
 
 A sweep runs the PDE at a sequence of Bundling numbers, each run starting from the
 steady state of the previous one and stopped once :math:`\max|\partial_t\mathbf r|`
@@ -304,7 +304,7 @@ def hysteresis(
     scheduler: str | None = None,
     **options,
 ) -> dict[str, Sweep]:
-    """The two sweeps of the paper's Fig. 8, run in parallel.
+    """The two sweeps of the paper's Fig. 7, run in parallel.
 
     ``"up"`` raises Bu along `bu_values` from the straight start at the first value;
     ``"down"`` lowers it from the straight start at the last (the paper's "starting
@@ -334,7 +334,7 @@ def hysteresis(
 
 
 def default_bu_values(num: int = 61, bu_max: float = 60.0) -> np.ndarray:
-    """Bu values for Fig. 8: a third of them in [0.5, 3], the rest up to `bu_max`."""
+    """Bu values for Fig. 7: a third of them in [0.5, 3], the rest up to `bu_max`."""
     low = np.linspace(0.5, 3.0, num // 3 + 1)
     high = np.linspace(3.0, bu_max, num - num // 3)
     return np.unique(np.r_[low, high])

@@ -1,4 +1,4 @@
-"""Paper Fig. 16: leading eigenvalue of the ansatz (Eq. eq:linear) against Bu.
+"""Paper Fig. 15: leading eigenvalue of the ansatz (Eq. eq:linear) against Bu.
 
 Beside it, the leading eigenvalue of the numerical steady state (RingPDE Jacobian)
 along the weakly bent branch, which vanishes at the fold. Writes

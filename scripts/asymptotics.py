@@ -1,4 +1,4 @@
-"""Paper Fig. 14: small-Bu asymptotics against numerical steady states.
+"""Paper Fig. 13: small-Bu asymptotics against numerical steady states.
 
 (a) x(s) and y(s) + 1/2 of filament 1 for Bu = 1 and 2, numerical (Newton on the
 reduced pair) against Bu x1 and Bu^2 y2; (b) the rescaled distance

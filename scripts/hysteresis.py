@@ -1,4 +1,4 @@
-"""Paper Fig. 8: steady bending energy against Bu, raising and lowering Bu.
+"""Paper Fig. 7: steady bending energy against Bu, raising and lowering Bu.
 
 Time stepping (each run from the previous steady state, both directions in parallel)
 with the continued branch of steady states overlaid: stable parts solid, unstable

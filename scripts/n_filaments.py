@@ -1,10 +1,10 @@
-"""Paper Figs. 10 and 11: symmetric rings of N = 3 and 6, and three asymmetric filaments.
+"""Paper Figs. 9 and 10: symmetric rings of N = 3 and 6, and three asymmetric filaments.
 
-Fig. 10: N = 3 and N = 6 evenly on the circle of diameter h0 at the paper's N-filament
+Fig. 9: N = 3 and N = 6 evenly on the circle of diameter h0 at the paper's N-filament
 number Bu_N = 60 (per filament Bu_N / (N - 1)), solved as one filament (Eq. eq:finalN):
 crossing at intermediate times, bundled at the end.
 
-Fig. 11: bases [0, -0.05 L], [0, 0.25 L], [0, 0.05 L] with Bu = 30. The paper's text
+Fig. 10: bases [0, -0.05 L], [0, 0.25 L], [0, 0.05 L] with Bu = 30. The paper's text
 is not consistent: it takes eps_h as "the largest ratio between filament-filament
 distance and L", calls the spacing 3:1, and then gives eps_h = 0.1, while these bases
 are 0.1 L, 0.2 L and 0.3 L apart. We follow the first two statements: h0 = 0.3 L
@@ -73,7 +73,7 @@ def first_times(scene, t_end, grid_points, snapshots):
 
 
 def main(grid_points: int = 128, t_end: float = 3.0, out: Path = OUT) -> dict:
-    """Draw Figs. 10 and 11; return the crossing and bundling times."""
+    """Draw Figs. 9 and 10; return the crossing and bundling times."""
     cases = {
         "N = 3": Scene.ring(3, 60.0, ring_number=True),
         "N = 6": Scene.ring(6, 60.0, ring_number=True),

@@ -1,4 +1,4 @@
-"""Paper Fig. 18: Bu against the tip position y in the continuous tip model.
+"""Paper Fig. 17: Bu against the tip position y in the continuous tip model.
 
 The maximum, Bu about 2 at (x, y) = (0.31, -0.23), d about 0.76, is the model's
 crossing threshold. Writes ``output/tip_model.png``.

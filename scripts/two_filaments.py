@@ -1,7 +1,7 @@
-"""Paper Figs. 5-7: two filaments at Bu = 2, 30, 60 in time, and steady shapes.
+"""Paper Figs. 4-6: two filaments at Bu = 2, 30, 60 in time, and steady shapes.
 
-Fig. 5/6: shapes at four times and E_b(t) for Bu = 2 (weakly bent), 30 (crossing) and
-60 (bundled). Fig. 7: the final shapes for Bu = 2, 10, 30, 45, 60. Writes
+Fig. 4/5: shapes at four times and E_b(t) for Bu = 2 (weakly bent), 30 (crossing) and
+60 (bundled). Fig. 6: the final shapes for Bu = 2, 10, 30, 45, 60. Writes
 ``output/two_filaments_dynamics.png`` and ``output/two_filaments_steady.png``.
 
 Run: ``python scripts/two_filaments.py [--grid-points 128] [--t-end 6]``

@@ -1,8 +1,8 @@
-"""Paper Figs. 12 and 13: unbundling when one or more motors reverse.
+"""Paper Figs. 11 and 12: unbundling when one or more motors reverse.
 
 From the steady bundled state of identical filaments on the ring, the Bundling number
 of some filaments changes sign at t = 0: N = 2 (+50 / -50), N = 3 (+40 / -40), and
-N = 6 with the four patterns of Fig. 13 (one; two adjacent; two every-other; two
+N = 6 with the four patterns of Fig. 12 (one; two adjacent; two every-other; two
 opposite at -40, the others at +40).
 
 Which Bu the paper's numbers are is not said. ``reading="ring"`` (default) takes them
@@ -10,8 +10,8 @@ as the ring number of Sec. N filaments, Bu_N = (N - 1) Bu_j, so each filament ha
 Bu_j = +-Bu_N / (N - 1); ``reading="filament"`` takes them as Bu_j of the general
 equation. (For N = 2 the two agree.) Where the straight start does not bundle at that
 Bu (N = 6 at Bu_N = 40 only crosses), the bundled state is made at Bu_N = 60 (Fig.
-10) and continued at Bu: it lies on the bundled branch, which persists far below the
-bundling threshold (hysteresis, Fig. 8).
+9) and continued at Bu: it lies on the bundled branch, which persists far below the
+bundling threshold (hysteresis, Fig. 7).
 
 Measured, from the largest winding (units of pi, ``bundling_pde.diagnostics``):
 bundling takes ``t_bundle`` (some pair first turns by 3 pi from straight); unbundling
@@ -51,7 +51,7 @@ CASES = {  # name: (N, Bu, reversed filaments, 0-based)
     "N=6 two opposite": (6, 40.0, [0, 3]),
 }
 SEPARATED = 0.2  # h0, 20 radii: measured in contact 0.03-0.12, separated 0.3-1
-PREPARE_BU_N = 60.0  # Fig. 10: the ring bundles from straight at Bu_N = 60
+PREPARE_BU_N = 60.0  # Fig. 9: the ring bundles from straight at Bu_N = 60
 QUICK = {"grid_points": 128, "cases": ("N=2",), "t_end": 0.6}  # tests/test_scripts.py
 
 

@@ -267,7 +267,7 @@ def test_tip_model_small_bu_limit():
 
 
 def test_tip_model_critical():
-    """Maximum Bu ~ 2 at (x, y) = (0.31, -0.23), d ~ 0.76 (Fig. 18).
+    """Maximum Bu ~ 2 at (x, y) = (0.31, -0.23), d ~ 0.76 (Fig. 17).
 
     We find Bu_max = 1.9871 at x = 0.3073, y = -0.2254, d = 0.7621. The paper quotes
     two significant digits, so its rounding error is at most 0.005; we allow 0.02 for

@@ -81,7 +81,7 @@ def test_unbundling_is_faster_than_bundling():
 
 
 def test_one_reversed_filament_of_six_stays_in_the_bundle():
-    """N = 6 at Bu_j = 40 with one motor reversed (Fig. 13a): the rotlet on a filament
+    """N = 6 at Bu_j = 40 with one motor reversed (Fig. 12a): the rotlet on a filament
     carries the source's Bu, so the reversed filament still feels the swirl of the
     five others and ends in a steady state still wound and in contact (measured
     0.038-0.039 h0, 6.9-7.0 pi at n = 64, 96), unlike the pair, which separates."""
@@ -107,7 +107,7 @@ def test_one_reversed_filament_of_six_stays_in_the_bundle():
 
 
 def test_asymmetric_closest_pair_bundles_first_then_with_the_third():
-    """Paper Fig. 11, bases [0, -0.05 L], [0, 0.25 L], [0, 0.05 L] at Bu = 30, read
+    """Paper Fig. 10, bases [0, -0.05 L], [0, 0.25 L], [0, 0.05 L] at Bu = 30, read
     with eps_h = 0.3 (the largest spacing, h0 = 0.3 L; see scripts/n_filaments.py):
     filaments 1 and 3 (closest) cross and bundle first, then filament 2 bundles with
     both (every pair wound by 3 pi or more)."""

@@ -36,7 +36,7 @@ def check_default_scene(result, out):
 
 
 def check_two_filaments(result, out):
-    """Fig. 7: bent at Bu = 2, crossing at 10 and 30, bundled at 45 and 60."""
+    """Fig. 6: bent at Bu = 2, crossing at 10 and 30, bundled at 45 and 60."""
     regimes = {bu: r["regime"] for bu, r in result.items()}
     assert regimes == {
         2.0: "bent",
@@ -73,7 +73,7 @@ def check_unbundling(result, out):
 
 
 def check_n_filaments(result, out):
-    """Fig. 11: the closest pair (1, 3) bundles first, then filament 2 with both."""
+    """Fig. 10: the closest pair (1, 3) bundles first, then filament 2 with both."""
     ev = result["asymmetric"]["events"]
     assert ev["bundle 1-3"] < ev["bundle 1-2"] and ev["bundle 1-3"] < ev["bundle 2-3"]
     assert ev["cross 1-3"] < ev["cross 1-2"] and ev["cross 1-3"] < ev["cross 2-3"]

@@ -91,6 +91,6 @@ def test_scripts_tip_model_and_asymptotics(tmp_path):
     tip = load("tip_model").main(num=50, out=tmp_path)
     assert tip["bu_max"] == pytest.approx(1.99, abs=0.01)
     asym = load("asymptotics").main(grid_points=32, out=tmp_path)
-    assert asym[1.0]["x_error"] < 0.02 < asym[2.0]["x_error"]  # Fig. 14a
+    assert asym[1.0]["x_error"] < 0.02 < asym[2.0]["x_error"]  # Fig. 13a
     assert (tmp_path / "tip_model.png").exists()
     assert (tmp_path / "asymptotics.png").exists()
