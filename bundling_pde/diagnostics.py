@@ -28,6 +28,14 @@ is the most advanced over its pairs.
    min_distance
    winding_angle
    classify_regime
+   validity
+
+Validity of the model (:func:`validity`): the long-wavelength equations assume small
+slopes, :math:`z \approx s` (paper, Sec. Model), i.e. the physical slope
+:math:`\epsilon_h |\partial_s \mathbf{r}|` (r in h0, s in L) small against one, and
+filaments that do not overlap (centre distance at least two radii). A slope of 0.3
+(:data:`SLOPE_LIMIT`) stretches the arclength by :math:`\sqrt{1 + 0.3^2} - 1 = 4.4\%`
+against z; beyond it a state is reported "outside small-slope assumption".
 """
 
 from __future__ import annotations
@@ -36,6 +44,11 @@ import numpy as np
 
 REGIMES = ("bent", "crossing", "bundled")
 """tuple: the regimes in the order of increasing Bu"""
+SLOPE_LIMIT = 0.3
+r"""float: largest physical slope :math:`\epsilon_h |\partial_s \mathbf{r}|` within the
+small-slope assumption"""
+CONTACT_RADII = 2.0
+"""float: centre distance (in filament radii) below which two filaments overlap"""
 
 
 def pair_distances(positions: np.ndarray) -> dict[tuple[int, int], np.ndarray]:
@@ -85,3 +98,63 @@ def classify_regime(
             elif wind >= crossing_winding:
                 regime = max(regime, 1)
     return REGIMES[regime]
+
+
+def validity(
+    positions: np.ndarray,
+    eps_a: float,
+    eps_h: float,
+    *,
+    slope_limit: float = SLOPE_LIMIT,
+) -> dict:
+    r"""Whether a state lies within the model's own assumptions.
+
+    The largest physical slope and the closest approach in filament radii,
+
+    .. math::
+        \sigma = \epsilon_h \max_{j, s} |\partial_s \mathbf{r}_j|, \qquad
+        d_\mathrm{min} / a = \frac{\epsilon_h}{\epsilon_a}
+            \min_{i < j, s} |\mathbf{r}_i - \mathbf{r}_j|,
+
+    with :math:`\partial_s` by second-order differences on the cell-centred grid.
+
+    Args:
+        positions (:class:`numpy.ndarray`): positions of shape (N, 2, n), units of h0
+        eps_a (float): :math:`a/L`
+        eps_h (float): :math:`h_0/L`
+        slope_limit (float): largest slope counted as small (default
+            :data:`SLOPE_LIMIT`)
+
+    Returns:
+        dict: ``max_slope``, ``min_distance_radii`` (inf for one filament),
+        ``slope_limit``, ``within`` (bool) and ``verdict``, one of ``"within
+        assumptions"``, ``"outside small-slope assumption"``, ``"filaments overlap"``
+        or both of the last joined by ``"; "``.
+    """
+    positions = np.asarray(positions, dtype=float)
+    if positions.ndim != 3 or positions.shape[1] != 2 or positions.shape[2] < 3:
+        raise ValueError(
+            f"positions must have shape (N, 2, n) with n >= 3, got {positions.shape}"
+        )
+    if not (0 < eps_a < eps_h < 1):
+        raise ValueError(
+            f"need 0 < eps_a < eps_h < 1, got eps_a={eps_a}, eps_h={eps_h}"
+        )
+    if not (np.isfinite(slope_limit) and slope_limit > 0):
+        raise ValueError(f"slope_limit must be a positive number, got {slope_limit}")
+    n = positions.shape[-1]
+    deriv = np.gradient(positions, 1 / n, axis=-1, edge_order=2)
+    slope = float(eps_h * np.hypot(deriv[:, 0], deriv[:, 1]).max())
+    radii = min_distance(positions) * eps_h / eps_a
+    problems = []
+    if slope > slope_limit:
+        problems.append("outside small-slope assumption")
+    if radii < CONTACT_RADII:
+        problems.append("filaments overlap")
+    return {
+        "max_slope": slope,
+        "min_distance_radii": float(radii),
+        "slope_limit": float(slope_limit),
+        "within": not problems,
+        "verdict": "; ".join(problems) or "within assumptions",
+    }

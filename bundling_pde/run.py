@@ -24,7 +24,7 @@ from typing import Any
 import numpy as np
 
 from . import solver as _solver  # noqa: F401  (registers solver="rosenbrock")
-from .diagnostics import classify_regime, min_distance, winding_angle
+from .diagnostics import classify_regime, min_distance, validity, winding_angle
 from .model import BundlingPDE, make_grid
 from .operators import clamped_free_operators
 from .reduced import RingPDE
@@ -186,7 +186,7 @@ def summarize(eq, state) -> dict[str, Any]:
     Keys: ``tip`` ([x, y] at s = 1 per filament, units of h0), ``bending_energy`` (per
     filament), ``min_distance`` (units of h0), ``regime``, ``winding`` (turn of each
     pair's separation from base to tip, in units of pi), ``residual`` (max |dr/dt|),
-    ``grid_points``.
+    ``grid_points``, ``validity`` (:func:`~bundling_pde.diagnostics.validity`).
     """
     pos = eq.filament_positions(state)
     residual = float(np.abs(eq.evolution_rate(state, 0).data).max())
@@ -203,4 +203,5 @@ def summarize(eq, state) -> dict[str, Any]:
         ],
         "residual": residual,
         "grid_points": int(pos.shape[-1]),
+        "validity": validity(pos, eq.scene.eps_a, eq.scene.eps_h),
     }

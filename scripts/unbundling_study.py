@@ -159,7 +159,12 @@ def main(
         setting = {**BASE, **SETTINGS[name]}
         n = grid_points or setting["grid_points"]
         horizon = t_end or setting["t_end"]
-        scene, start = bundle(setting, n, horizon)
+        try:
+            scene, start = bundle(setting, n, horizon)
+        except Exception as err:  # noqa: BLE001  (no bundle to start from is a result)
+            results[name] = {"start_regime": f"failed: {type(err).__name__}: {err}"}
+            print(name, results[name], flush=True)
+            continue
         results[name] = {"start_regime": start.summary()["regime"]}
         for pattern in patterns:
             ids = CASES[pattern][2]
@@ -167,7 +172,14 @@ def main(
                 results[name][pattern] = unbundle(scene, start, ids, n, horizon)
             except Exception as err:  # noqa: BLE001  (a failed run is a result)
                 results[name][pattern] = {"error": f"{type(err).__name__}: {err}"}
-            print(name, pattern, results[name][pattern], flush=True)
+            print(
+                _row(
+                    f"{name} [{results[name]['start_regime']}]",
+                    pattern,
+                    results[name][pattern],
+                ),
+                flush=True,
+            )
     out = Path(out)
     out.mkdir(parents=True, exist_ok=True)
     (out / "unbundling_study.json").write_text(json.dumps(results, indent=1))

@@ -70,6 +70,9 @@ def check_unbundling(result, out):
     start, end = r["distance_mixed"]
     assert start < 0.1 < 0.5 < end
     assert r["t_separate"] < r["t_bundle"]
+    # the separated pair is deflected by ~4.8 h0 = 0.48 L: beyond small slopes
+    assert r["final"]["validity"]["verdict"] == "outside small-slope assumption"
+    assert r["final"]["validity"]["max_slope"] > 0.3
 
 
 def check_n_filaments(result, out):
