@@ -7,8 +7,17 @@ them into figures. Positions are arrays of shape (N, 2, n) in units of h0.
    :nosignatures:
 
    plot_shapes_3d
+   shape_limit
+   validity_note
    plot_bending_energy
+   plot_scene
+   plot_scene_side
+   show_scene
    save_figure
+
+Conventions of the paper's figures: the clamped end (s = 0) at the bottom, filaments
+numbered from 1, a red dot at the base of a filament whose motor is reversed
+(negative Bu).
 """
 
 from __future__ import annotations
@@ -24,28 +33,75 @@ import numpy as np  # noqa: E402
 COLORS = plt.rcParams["axes.prop_cycle"].by_key()["color"]
 
 
-def plot_shapes_3d(positions: np.ndarray, ax=None, *, title: str | None = None):
+def shape_limit(*positions: np.ndarray, pad: float = 1.1) -> float:
+    """Half-width of a square x-y box holding every filament of all `positions`."""
+    return pad * max(float(np.abs(pos).max()) for pos in positions)
+
+
+def validity_note(validity: dict | None) -> str:
+    """A short figure annotation when a state is outside the model's assumptions.
+
+    Args:
+        validity (dict): the ``validity`` entry of a run summary
+            (:func:`~bundling_pde.diagnostics.validity`)
+    """
+    if not validity or validity["within"]:
+        return ""
+    notes = []
+    if validity["max_slope"] > validity["slope_limit"]:
+        notes.append(f"slope {validity['max_slope']:.2f} > {validity['slope_limit']:g}")
+    if "overlap" in validity["verdict"]:
+        notes.append(f"overlap {validity['min_distance_radii']:.1f} radii")
+    return "outside model: " + ", ".join(notes)
+
+
+def plot_shapes_3d(
+    positions: np.ndarray,
+    ax=None,
+    *,
+    title: str | None = None,
+    lim: float | None = None,
+    colors=None,
+    marked=(),
+    numbers: bool = False,
+):
     """Draw every filament as a curve (x, y, s), the clamped end at the bottom.
 
     Args:
         positions (:class:`numpy.ndarray`): shape (N, 2, n)
         ax: a 3D matplotlib axis (created if omitted)
         title (str): axis title
+        lim (float): x and y both span [-lim, lim] at equal scale (default: the
+            data's own limits, not equal)
+        colors (sequence): one colour per filament (default: the colour cycle)
+        marked (sequence of int): filaments (0-based) marked by a red dot at the base
+            (the paper's reversed motors)
+        numbers (bool): write the filament number (from 1) beside the base
     """
     if ax is None:
         ax = plt.figure().add_subplot(projection="3d")
     n = positions.shape[-1]
     s = (np.arange(n) + 0.5) / n
     for k, (x, y) in enumerate(positions):
-        color = COLORS[k % len(COLORS)]
-        ax.plot(x, y, s, color=color, lw=2)
-        ax.scatter([x[0]], [y[0]], [0], color=color, s=12)
-    ax.set_xlabel("x / h0")
-    ax.set_ylabel("y / h0")
-    ax.set_zlabel("s / L")
+        color = COLORS[k % len(COLORS)] if colors is None else colors[k]
+        ax.plot(x, y, s, color=color, lw=1.6)
+        if k in marked:
+            ax.scatter([x[0]], [y[0]], [0], color="red", s=30, depthshade=False)
+        else:
+            ax.scatter([x[0]], [y[0]], [0], color=color, s=10, depthshade=False)
+        if numbers:
+            ax.text(1.25 * x[0], 1.25 * y[0], -0.06, str(k + 1), fontsize=7)
+    if lim is not None:
+        ax.set_xlim(-lim, lim)
+        ax.set_ylim(-lim, lim)
+        ax.set_box_aspect((1, 1, 1.3))
+    ax.set_xlabel("x / h0", labelpad=-2)
+    ax.set_ylabel("y / h0", labelpad=-2)
+    ax.set_zlabel("arclength s / L", labelpad=-1)
+    ax.tick_params(labelsize=7, pad=0)
     ax.set_zlim(0, 1)
     if title:
-        ax.set_title(title, fontsize=9)
+        ax.set_title(title, fontsize=8)
     return ax
 
 
@@ -66,6 +122,148 @@ def plot_bending_energy(times, energies, ax=None, *, label: str | None = None):
     ax.set_xlabel("t / T_b")
     ax.set_ylabel(r"$\bar E_b$")
     return ax
+
+
+def plot_scene(scene, ax=None, *, title: str | None = None):
+    """Top view of a scene before it runs: bases, Bundling numbers and the scales.
+
+    Each base is drawn at its position (units of h0) with its number (from 1) and its
+    Bu_j; counter-rotating filaments (Bu < 0) are red, the others blue, with an arrow
+    for the sense of rotation. The text gives h0, the filament length
+    L = h0/eps_h and radius a = (eps_a/eps_h) h0.
+
+    Args:
+        scene (:class:`~bundling_pde.scene.Scene`): the scene
+        ax: a 2D matplotlib axis (created if omitted)
+        title (str): axis title (default: N and eps_a, eps_h)
+    """
+    if ax is None:
+        ax = plt.figure(figsize=(4, 4)).add_subplot()
+    bases = np.asarray(scene.bases)
+    span = max(float(np.ptp(bases, axis=0).max()), 1.0)
+    r_arrow = 0.12 * span
+    for k, ((x, y), bu) in enumerate(zip(bases, scene.bundling_number, strict=True)):
+        color = "tab:red" if bu < 0 else "tab:blue"
+        ax.plot(x, y, "o", color=color, ms=7)
+        theta = np.linspace(0.3, 1.7 * np.pi, 30) * (1 if bu >= 0 else -1)
+        ax.plot(
+            x + r_arrow * np.cos(theta),
+            y + r_arrow * np.sin(theta),
+            color=color,
+            lw=0.8,
+        )
+        end, before = theta[-1], theta[-3]
+        ax.annotate(
+            "",
+            xy=(x + r_arrow * np.cos(end), y + r_arrow * np.sin(end)),
+            xytext=(x + r_arrow * np.cos(before), y + r_arrow * np.sin(before)),
+            arrowprops={"arrowstyle": "->", "color": color, "lw": 0.8},
+        )
+        ax.annotate(
+            f"{k + 1}: Bu$_j$ = {bu:+.3g}",
+            (x, y),
+            xytext=(8, -14),
+            textcoords="offset points",
+            fontsize=8,
+            color=color,
+        )
+    centre = (bases.min(axis=0) + bases.max(axis=0)) / 2
+    half = 0.5 * span + 0.45
+    ax.set_xlim(centre[0] - half, centre[0] + half)
+    ax.set_ylim(centre[1] - half, centre[1] + half)
+    ax.set_aspect("equal")
+    x0, y0 = centre[0] - half + 0.1, centre[1] - half + 0.12  # scale bar of one h0
+    ax.plot([x0, x0 + 1], [y0, y0], "k-", lw=2)
+    ax.text(x0 + 0.5, y0 + 0.04, "h0", ha="center", va="bottom", fontsize=8)
+    ax.set_xlabel("x / h0")
+    ax.set_ylabel("y / h0")
+    radius = scene.eps_a / scene.eps_h
+    num = scene.num_filaments
+    ring = ""
+    if num > 2 and scene.ring_symmetry() >= 2:
+        ring = f", Bu$_N$ = (N - 1) Bu$_j$ = {(num - 1) * scene.bundling_number[0]:.3g}"
+    ax.set_title(
+        title
+        or f"N = {num}{ring}: L = {1 / scene.eps_h:.3g} h0, "
+        f"a = {radius:.2g} h0\n(eps_a = {scene.eps_a:g}, eps_h = {scene.eps_h:g}); "
+        "top view, s = 0",
+        fontsize=8,
+    )
+    return ax
+
+
+def plot_scene_side(scene, ax=None):
+    """Side view (y, z) of the straight start: filaments of length L = h0/eps_h."""
+    if ax is None:
+        ax = plt.figure(figsize=(3, 4)).add_subplot()
+    length = 1 / scene.eps_h
+    for k, ((_, y), bu) in enumerate(
+        zip(scene.bases, scene.bundling_number, strict=True)
+    ):
+        color = "tab:red" if bu < 0 else "tab:blue"
+        ax.plot([y, y], [0, length], color=color, lw=1.5)
+        if np.sum(np.abs(scene.bases[:, 1] - y) < 0.1) == 1:  # label if not hidden
+            ax.text(y, length * 1.02, str(k + 1), ha="center", fontsize=8, color=color)
+    lo, hi = float(np.min(scene.bases[:, 1])), float(np.max(scene.bases[:, 1]))
+    ax.axhline(0, color="k", lw=2)
+    ax.annotate(
+        "",
+        xy=(lo + 1, 0.85 * length),
+        xytext=(lo, 0.85 * length),
+        arrowprops={"arrowstyle": "<->", "lw": 0.8},
+    )
+    ax.text(lo + 0.5, 0.87 * length, "h0", ha="center", fontsize=8)
+    ax.annotate(
+        "",
+        xy=(hi + 0.35, length),
+        xytext=(hi + 0.35, 0),
+        arrowprops={"arrowstyle": "<->", "lw": 0.8},
+    )
+    ax.text(
+        hi + 0.4,
+        0.5 * length,
+        f"L = {length:.3g} h0",
+        fontsize=8,
+        rotation=90,
+        va="center",
+    )
+    ax.set_xlim(lo - 0.5, hi + 1.0)
+    ax.set_ylim(-0.05 * length, 1.1 * length)
+    ax.set_xlabel("y / h0")
+    ax.set_ylabel("z / h0")
+    ax.set_title(
+        "side view, straight start\nclamped and rotated at z = s = 0", fontsize=8
+    )
+    return ax
+
+
+def show_scene(scene_file, out_png) -> Path:
+    """Draw a scene file (TOML) as side and top views into `out_png`.
+
+    What a user wants to see of a scene before running it (and the paper's Figs. 2
+    and 8); meant for a ``bundling-pde show SCENE`` command.
+
+    Args:
+        scene_file (str or :class:`~pathlib.Path`): the scene (TOML)
+        out_png (str or :class:`~pathlib.Path`): the picture to write
+
+    Returns:
+        :class:`~pathlib.Path`: the picture written
+    """
+    from .scene import Scene
+
+    scene = Scene.from_file(scene_file)
+    fig, (side, top) = plt.subplots(
+        1,
+        2,
+        figsize=(7, 4),
+        gridspec_kw={"width_ratios": [1, 1.6]},
+        layout="constrained",
+    )
+    plot_scene_side(scene, side)
+    plot_scene(scene, top)
+    fig.suptitle(f"scene {Path(scene_file).name}", fontsize=9, y=1.03)
+    return save_figure(fig, out_png)
 
 
 def save_figure(fig, path: str | Path) -> Path:

@@ -82,7 +82,18 @@ def check_n_filaments(result, out):
     assert ev["cross 1-3"] < ev["cross 1-2"] and ev["cross 1-3"] < ev["cross 2-3"]
 
 
+def check_scene_schematic(result, out):
+    """Fig. 8 drawn from its scene file: six bases on the circle of diameter h0, each
+    turning at Bu_j = Bu_N / (N - 1) = 8; Fig. 2: the pair one h0 apart."""
+    ring, pair = result["ring"], result["pair"]
+    assert np.allclose(np.hypot(*ring.bases.T), 0.5)
+    assert np.allclose(ring.bundling_number, 8.0)
+    assert np.hypot(*(pair.bases[1] - pair.bases[0])) == pytest.approx(1.0)
+    assert (out / "scene_ring.png").stat().st_size > 0
+
+
 CHECKS = {
+    "scene_schematic": check_scene_schematic,
     "n_filaments": check_n_filaments,
     "unbundling": check_unbundling,
     "default_scene": check_default_scene,
