@@ -1,8 +1,12 @@
 """Paper Figs. 4-6: two filaments at Bu = 2, 30, 60 in time, and steady shapes.
 
-Fig. 4/5: shapes at four times and E_b(t) for Bu = 2 (weakly bent), 30 (crossing) and
-60 (bundled). Fig. 6: the final shapes for Bu = 2, 10, 30, 45, 60. Writes
-``output/two_filaments_dynamics.png`` and ``output/two_filaments_steady.png``.
+Fig. 4 (label ``shape_t``): shapes at five times for Bu = 2 (weakly bent), 30
+(crossing) and 60 (bundled), each row at one common, equal scale in x and y. Fig. 5
+(``BE_t``): E_b(t) of each filament on a logarithmic time axis, circles at the
+snapshot times of Fig. 4. Fig. 6 (``SteadyStates``): the final shapes for Bu = 2, 10,
+30, 45, 60 at one common scale. Symmetric pair, eps_a = 1e-3, eps_h = 0.1, k = 3000,
+q = 4. Writes ``output/two_filaments_dynamics.png``, ``output/two_filaments_energy.png``
+and ``output/two_filaments_steady.png``.
 
 Run: ``python scripts/two_filaments.py [--grid-points 128] [--t-end 6]``
 """
@@ -13,16 +17,25 @@ import argparse
 from pathlib import Path
 
 import matplotlib.pyplot as plt
+import numpy as np
 from pde import CallbackTracker
 
-from bundling_pde.plotting import plot_bending_energy, plot_shapes_3d, save_figure
+from bundling_pde.diagnostics import classify_regime, validity
+from bundling_pde.plotting import (
+    plot_bending_energy,
+    plot_shapes_3d,
+    save_figure,
+    shape_limit,
+    validity_note,
+)
 from bundling_pde.run import make_pde, solve_scene
 from bundling_pde.scene import Scene
 
 OUT = Path(__file__).parents[1] / "output"
 DYNAMICS = (2.0, 30.0, 60.0)
 STEADY = (2.0, 10.0, 30.0, 45.0, 60.0)
-SNAPSHOTS = (0.01, 0.03, 0.1)
+SNAPSHOTS = (0.01, 0.03, 0.1, 0.3)
+REGIME_WORDS = {"bent": "weakly bent", "crossing": "crossing", "bundled": "bundled"}
 QUICK = {"grid_points": 64, "t_end": 1.0}  # test resolution (tests/test_scripts.py)
 
 
@@ -39,39 +52,86 @@ def run(bu: float, t_end: float, grid_points: int):
         scene,
         t_end,
         grid_points=grid_points,
-        interval=0.01,
-        trackers=[CallbackTracker(keep, SNAPSHOTS)],
+        interval=0.002,
+        trackers=[CallbackTracker(keep, [t for t in SNAPSHOTS if t < t_end])],
     )
     return result, snaps
 
 
+def title(bu: float, summary: dict, t: float | None = None) -> str:
+    """Panel title: Bu, regime, time and a note when outside the model."""
+    text = f"Bu = {bu:g}, {REGIME_WORDS[summary['regime']]}"
+    if t is not None:
+        text += f", t = {t:.3g}"
+    note = validity_note(summary["validity"])
+    return text + (f"\n{note}" if note else "")
+
+
 def main(grid_points: int = 128, t_end: float = 6.0, out: Path = OUT) -> dict:
-    """Draw both figures; return the final summary for each Bu."""
+    """Draw the three figures; return the final summary for each Bu."""
     results = {bu: run(bu, t_end, grid_points) for bu in sorted(set(DYNAMICS + STEADY))}
-    fig = plt.figure(figsize=(13, 9))
-    cols = len(SNAPSHOTS) + 2
+    fig = plt.figure(figsize=(13, 9.5))
+    fig.subplots_adjust(wspace=0.1, hspace=0.25, top=0.92)
+    cols = len(SNAPSHOTS) + 1
     for row, bu in enumerate(DYNAMICS):
         result, snaps = results[bu]
         frames = snaps + [(result.t, result.positions)]
+        lim = shape_limit(*(pos for _, pos in frames))
         for k, (t, pos) in enumerate(frames):
             ax = fig.add_subplot(
                 len(DYNAMICS), cols, row * cols + k + 1, projection="3d"
             )
-            plot_shapes_3d(pos, ax, title=f"Bu = {bu:g}, t = {t:.3g}")
-        ax = fig.add_subplot(len(DYNAMICS), cols, row * cols + cols)
-        plot_bending_energy(result.energy.times, result.energy.data, ax)
-        ax.set_title(f"Bu = {bu:g}", fontsize=9)
+            summary = {
+                "regime": classify_regime(pos),
+                "validity": validity(pos, result.scene.eps_a, result.scene.eps_h),
+            }
+            plot_shapes_3d(pos, ax, title=title(bu, summary, t), lim=lim)
+    fig.suptitle(
+        "Fig. 4: two filaments from straight (regime of each snapshot; x and y at one "
+        "equal scale per row)",
+        fontsize=10,
+    )
     save_figure(fig, out / "two_filaments_dynamics.png")
-    fig = plt.figure(figsize=(14, 3.2))
+
+    fig, axes = plt.subplots(1, len(DYNAMICS), figsize=(12, 3.4), layout="constrained")
+    for ax, bu, letter in zip(axes, DYNAMICS, "abc", strict=True):
+        result, snaps = results[bu]
+        times, energy = np.array(result.energy.times), np.array(result.energy.data)
+        keep = times > 0
+        plot_bending_energy(times[keep], energy[keep], ax)
+        marks = [t for t, _ in snaps] + [result.t]
+        ax.plot(
+            marks,
+            np.interp(marks, times, energy[:, 0]),
+            "o",
+            mfc="none",
+            mec="k",
+            ms=7,
+            label="snapshots of Fig. 4",
+        )
+        ax.set_xscale("log")
+        ax.set_title(
+            f"({letter}) Bu = {bu:g}: {REGIME_WORDS[result.summary()['regime']]}",
+            fontsize=9,
+        )
+        ax.legend(fontsize=7, loc="upper left")
+    fig.suptitle(
+        "Fig. 5: bending energy per filament (both equal by symmetry)", fontsize=10
+    )
+    save_figure(fig, out / "two_filaments_energy.png")
+
+    fig = plt.figure(figsize=(14, 3.6))
+    lim = shape_limit(*(results[bu][0].positions for bu in STEADY))
     for k, bu in enumerate(STEADY):
         result, _ = results[bu]
         ax = fig.add_subplot(1, len(STEADY), k + 1, projection="3d")
-        summary = result.summary()
         plot_shapes_3d(
             result.positions,
             ax,
-            title=f"Bu = {bu:g}: {summary['regime']}, t = {result.t:.3g}",
+            title=f"({'abcde'[k]}) " + title(bu, result.summary(), result.t),
+            lim=lim,
         )
+    fig.suptitle("Fig. 6: steady shapes (one equal x-y scale)", fontsize=10)
     save_figure(fig, out / "two_filaments_steady.png")
     return {bu: results[bu][0].summary() for bu in results}
 

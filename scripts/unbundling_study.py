@@ -34,11 +34,13 @@ import time
 from dataclasses import replace
 from pathlib import Path
 
+import matplotlib.pyplot as plt
 import numpy as np
 from pde import CallbackTracker
 from pde.trackers.base import FinishedSimulation
 
 from bundling_pde.diagnostics import pair_distances
+from bundling_pde.plotting import COLORS, save_figure
 from bundling_pde.run import make_pde, solve_scene
 from bundling_pde.scene import Repulsion, Scene
 
@@ -140,7 +142,44 @@ def unbundle(scene: Scene, run, reversed_ids, grid_points: int, t_end: float) ->
         "steady": bool(result.steady and result.steady.reached),
         "wall_limited": "wall-time" in str(stop),
         "wall_s": time.perf_counter() - wall,
+        "series": rec,
     }
+
+
+def plot_study(results: dict, patterns, path: Path) -> None:
+    """Closest reversed/co-rotating distance against time, one panel per pattern."""
+    fig, axes = plt.subplots(
+        1,
+        len(patterns),
+        figsize=(3.6 * len(patterns), 3.6),
+        squeeze=False,
+        sharey=True,
+        layout="constrained",
+    )
+    for ax, pattern in zip(axes[0], patterns, strict=True):
+        for k, (name, by) in enumerate(results.items()):
+            rec = by.get(pattern, {}).get("series")
+            if rec is None or len(rec) < 2:
+                continue
+            keep = rec[:, 0] > 0
+            ax.plot(
+                rec[keep, 0],
+                rec[keep, 1],
+                color=COLORS[k % len(COLORS)],
+                ls="-" if k < len(COLORS) else "--",
+                lw=1,
+                label=name,
+            )
+        ax.axhline(SEPARATED, color="r", lw=0.8, ls=":")
+        ax.set_xscale("log")
+        ax.set_title(f"{pattern[4:]} reversed", fontsize=9)
+        ax.set_xlabel("t / T_b after the reversal")
+    axes[0, 0].set_ylabel("closest reversed / co-rotating distance / h0")
+    axes[0, -1].legend(fontsize=6, loc="upper left", bbox_to_anchor=(1.02, 1))
+    fig.suptitle(
+        "Fig. 12 study: N = 6 at Bu = +-40; red dotted: separated (0.2 h0)", fontsize=10
+    )
+    save_figure(fig, path)
 
 
 def main(
@@ -182,7 +221,17 @@ def main(
             )
     out = Path(out)
     out.mkdir(parents=True, exist_ok=True)
-    (out / "unbundling_study.json").write_text(json.dumps(results, indent=1))
+    plot_study(results, patterns, out / "unbundling_study.png")
+    plain = {
+        name: {
+            p: {k: v for k, v in r.items() if k != "series"}
+            if isinstance(r, dict)
+            else r
+            for p, r in by.items()
+        }
+        for name, by in results.items()
+    }
+    (out / "unbundling_study.json").write_text(json.dumps(plain, indent=1))
     return results
 
 

@@ -92,7 +92,35 @@ def check_scene_schematic(result, out):
     assert (out / "scene_ring.png").stat().st_size > 0
 
 
+def check_ansatz_shapes(result, out):
+    """Fig. 14: the ansatz follows the numerical shape closely at Bu = 1 (to 0.3% of
+    h0) and less well at Bu = 2, nearer the fold."""
+    assert result[1.0]["x_error"] < 3e-3 and result[1.0]["y_error"] < 3e-3
+    assert result[2.0]["x_error"] > result[1.0]["x_error"]
+    assert 0.7 < result[1.0]["critical"][0] < 0.8  # closest approach near s = 3/4
+
+
+def check_toy_model(result, out):
+    """Fig. 16: the force balance B = d sqrt(1 - d^2) peaks at B = 1/2, d = 1/sqrt 2;
+    from rest the cylinders settle below it and collapse above it."""
+    assert result["b_max"] == pytest.approx(0.5, abs=1e-4)
+    assert result["d_at_max"] == pytest.approx(2**-0.5, abs=5e-3)
+    assert result["residual_shown"] < 1e-12  # the drawn state is steady
+    assert result["fates"] == {0.3: "steady", 0.45: "steady", 0.55: "collapse"}
+
+
+def check_unbundling_study(result, out):
+    """N = 6 in the Bu_N reading (Bu_j = 8, a crossing start): the two opposite
+    reversed filaments separate from the others (closest distance past 0.2 h0)."""
+    r = result["Bu_N = 40"]["N=6 two opposite"]
+    assert r["distance"][0] < 0.2 < r["distance"][1]
+    assert 0 < r["t_separate"] < 0.6
+
+
 CHECKS = {
+    "ansatz_shapes": check_ansatz_shapes,
+    "toy_model": check_toy_model,
+    "unbundling_study": check_unbundling_study,
     "scene_schematic": check_scene_schematic,
     "n_filaments": check_n_filaments,
     "unbundling": check_unbundling,
