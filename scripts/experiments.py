@@ -1,4 +1,5 @@
-"""Predicted critical rotation rates for the experiments of Figs. 19 and 20.
+"""Predicted critical rotation rates for the experiments of Figs. 19 and 20 (labels
+``fig19``, ``fig20``).
 
 For a critical Bundling number Bu_c, the critical rotation rate
 
@@ -7,7 +8,12 @@ For a critical Bundling number Bu_c, the critical rotation rate
 
 is linear in :math:`h_0^2` (Fig. 19, shown dashed beyond the validity limit
 :math:`h_0/L < 0.09`) and in :math:`1/L^4` up to the weak :math:`\\ln(L/a)` in
-:math:`\\xi_\\perp` (Fig. 20). Run ``python scripts/experiments.py [--bu-critical BU]``.
+:math:`\\xi_\\perp` (Fig. 20), with the drag :math:`\\xi_\\perp = 4\\pi\\mu/\\ln(L/a)`
+of :mod:`bundling_pde.dimensional`, E = 1 GPa, mu = 12.8 Pa s. These are predictions
+(lines), not the paper's measurements. The inset of Fig. 19 shows the computed
+critical Bu (the fold of the weakly bent branch, continuation at n = 48, eps_a =
+1e-3) against h0/L beside the paper's measured band 2.15 +- 0.2. Run ``python
+scripts/experiments.py [--bu-critical BU]``.
 """
 
 from __future__ import annotations
@@ -31,6 +37,28 @@ def computed_critical_bu(grid_points: int = 128) -> float:
         Scene.two_filaments(1.0), bu_max=3.0, grid_points=grid_points, max_folds=1
     )
     return branch.folds[0].bu
+
+
+INSET_EPS_H = (0.06, 0.08, 0.1, 0.12, 0.14)
+
+
+def critical_bu_against_eps_h(eps_h_values=INSET_EPS_H, grid_points: int = 48):
+    """Fold Bu of the weakly bent branch for each h0/L (eps_a = 1e-3); NaN where the
+    continuation finds no fold below Bu = 4."""
+    from bundling_pde.continuation import continue_branch
+    from bundling_pde.scene import Scene
+
+    out = []
+    for eh in eps_h_values:
+        branch = continue_branch(
+            Scene.two_filaments(1.0, eps_h=eh),
+            bu_max=4.0,
+            grid_points=grid_points,
+            max_folds=1,
+            step_max=0.1,
+        )
+        out.append(branch.folds[0].bu if branch.folds else np.nan)
+    return np.array(out)
 
 
 OUTPUT = Path(__file__).resolve().parents[1] / "output" / "experiments.png"
@@ -61,7 +89,7 @@ def main(bu_critical: float | None = BU_CRITICAL, out: Path | str = OUTPUT) -> d
     if bu_critical is None:
         bu_critical = computed_critical_bu()
     pred = predict(bu_critical)
-    fig = Figure(figsize=(10, 4), layout="constrained")
+    fig = Figure(figsize=(11, 4.4), layout="constrained")
     FigureCanvasAgg(fig)
     ax19, ax20 = fig.subplots(1, 2)
     x = (pred["h0"] * 1e3) ** 2
@@ -69,12 +97,37 @@ def main(bu_critical: float | None = BU_CRITICAL, out: Path | str = OUTPUT) -> d
         valid = pred["h0"] / s.L <= dim.EPS_H_VALIDITY
         (line,) = ax19.plot(x[valid], omega[valid], label=s.label)
         ax19.plot(x[~valid], omega[~valid], "--", color=line.get_color())
-    ax19.set(xlabel=r"$h_0^2$ [mm$^2$]", ylabel=r"critical $\omega_0$ [rad/s]")
-    ax19.set_title(f"Fig. 19: Bu = {bu_critical:g}, dashed: $h_0/L > 0.09$")
-    ax19.legend()
-    ax20.plot(pred["L"] ** -4, pred["omega_20"], "o-")
-    ax20.set(xlabel=r"$1/L^4$ [m$^{-4}$]", ylabel=r"critical $\omega_0$ [rad/s]")
-    ax20.set_title(f"Fig. 20: a = {dim.FIG20_A * 1e3:g} mm, h$_0$ = 10 mm")
+    ax19.set(
+        xlabel=r"$h_0^2$ [mm$^2$]", ylabel=r"predicted critical $\omega_0$ [rad/s]"
+    )
+    ax19.set_title(
+        f"Fig. 19 (prediction): Bu$_c$ = {bu_critical:.4g}; dashed: $h_0/L > 0.09$\n"
+        r"$\xi_\perp = 4\pi\mu/\ln(L/a)$, E = 1 GPa, $\mu$ = 12.8 Pa s",
+        fontsize=9,
+    )
+    ax19.legend(fontsize=7, loc="lower right")
+    inset = ax19.inset_axes([0.1, 0.5, 0.38, 0.38])
+    eh = np.array(INSET_EPS_H)
+    bu_c = critical_bu_against_eps_h(eh)
+    inset.axhspan(1.95, 2.35, color="0.85", label="measured 2.15 +- 0.2")
+    inset.plot(eh, bu_c, "k-", label="computed fold")
+    inset.axvline(dim.EPS_H_VALIDITY, color="r", lw=0.8, ls=":")
+    inset.set_xlabel("$h_0/L$", fontsize=7, labelpad=0)
+    inset.set_ylabel("critical Bu", fontsize=7, labelpad=0)
+    inset.tick_params(labelsize=6)
+    inset.set_ylim(1.8, 2.5)
+    inset.legend(fontsize=5, loc="upper left")
+    pred["inset"] = {"eps_h": eh, "bu_critical": bu_c}
+    ax20.plot(pred["L"] ** -4, pred["omega_20"], "-")
+    ax20.set(
+        xlabel=r"$1/L^4$ [m$^{-4}$]", ylabel=r"predicted critical $\omega_0$ [rad/s]"
+    )
+    ax20.set_title(
+        f"Fig. 20 (prediction): a = {dim.FIG20_A * 1e3:g} mm, h$_0$ = 10 mm, "
+        f"Bu$_c$ = {bu_critical:.4g}\n"
+        r"$\xi_\perp = 4\pi\mu/\ln(L/a)$ (paper's fit: Bu = 2.14)",
+        fontsize=9,
+    )
     out = Path(out)
     out.parent.mkdir(parents=True, exist_ok=True)
     fig.savefig(out, dpi=120)

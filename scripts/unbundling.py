@@ -22,7 +22,8 @@ such winding has made half of its change to its final value. Times are resolved 
 below 3 pi while still touching the bundle, or stay wound while its tip splays out),
 so ``t_separate`` is also measured, the paper's "separation": the first moment the
 smallest distance (over s) between a reversed and a co-rotating filament exceeds
-:data:`SEPARATED`. Writes ``output/unbundling_<reading>.png``.
+:data:`SEPARATED`. Writes ``output/unbundling_<reading>.png``: per case the start
+state and the shapes at :data:`SNAPSHOTS` after the reversal and at the end.
 
 Run: ``python scripts/unbundling.py [--grid-points 128] [--reading ring|filament]``
 """
@@ -36,8 +37,18 @@ import matplotlib.pyplot as plt
 import numpy as np
 from pde import CallbackTracker
 
-from bundling_pde.diagnostics import pair_distances, winding_angle
-from bundling_pde.plotting import plot_shapes_3d, save_figure
+from bundling_pde.diagnostics import (
+    classify_regime,
+    pair_distances,
+    validity,
+    winding_angle,
+)
+from bundling_pde.plotting import (
+    plot_shapes_3d,
+    save_figure,
+    shape_limit,
+    validity_note,
+)
 from bundling_pde.run import make_pde, solve_scene
 from bundling_pde.scene import Scene
 
@@ -50,6 +61,7 @@ CASES = {  # name: (N, Bu, reversed filaments, 0-based)
     "N=6 two every-other": (6, 40.0, [0, 2]),
     "N=6 two opposite": (6, 40.0, [0, 3]),
 }
+SNAPSHOTS = (0.003, 0.03, 0.3)  # times after the reversal drawn in the sequence
 SEPARATED = 0.2  # h0, 20 radii: measured in contact 0.03-0.12, separated 0.3-1
 PREPARE_BU_N = 60.0  # Fig. 9: the ring bundles from straight at Bu_N = 60
 QUICK = {"grid_points": 128, "cases": ("N=2",), "t_end": 0.6}  # tests/test_scripts.py
@@ -64,14 +76,20 @@ def pair_measures(eq, state, pairs) -> tuple[float, float]:
     return wind, float(dist)
 
 
-def timed_run(scene, t_end, grid_points, pairs, state=None):
+def timed_run(scene, t_end, grid_points, pairs, state=None, snapshots=None):
     """Run and record the largest winding (units of pi) and the smallest distance of
-    `pairs` over time, rows (t, winding, distance)."""
+    `pairs` over time, rows (t, winding, distance); with `snapshots` (a list to fill)
+    also keep (t, positions) at :data:`SNAPSHOTS`."""
     eq = make_pde(scene, reduce=False if state is not None else None)
     record = []
-    tracker = CallbackTracker(
-        lambda s, t: record.append((t, *pair_measures(eq, s, pairs))), 0.001
-    )
+
+    def measure(s, t):
+        record.append((t, *pair_measures(eq, s, pairs)))
+        if snapshots is not None and any(abs(t - ts) < 5e-4 for ts in SNAPSHOTS):
+            if not snapshots or snapshots[-1][0] < t - 5e-4:
+                snapshots.append((t, eq.filament_positions(s)))
+
+    tracker = CallbackTracker(measure, 0.001)
     run = solve_scene(
         scene,
         t_end,
@@ -114,7 +132,10 @@ def main(
     if reading not in ("ring", "filament"):
         raise ValueError(f"reading must be 'ring' or 'filament', got {reading!r}")
     results = {}
-    fig = plt.figure(figsize=(3 * len(cases), 3.3))
+    cols = len(SNAPSHOTS) + 2
+    fig = plt.figure(figsize=(2.9 * cols, 3.1 * len(cases)))
+    fig.subplots_adjust(wspace=0.05, hspace=0.35)
+    word = "Bu_N" if reading == "ring" else "Bu_j"
     for k, name in enumerate(cases):
         num, bu_paper, reversed_ids = CASES[name]
         bu = bu_paper / (num - 1) if reading == "ring" else bu_paper
@@ -127,15 +148,20 @@ def main(
         # unbundled: every reversed filament has left every co-rotating one
         mixed = [(i, j) for i, j in pairs if signs[i] != signs[j]]
         start = bundle.eq.expand(bundle.state)
-        unbundle, rec = timed_run(flipped, t_end, grid_points, mixed, state=start)
+        snaps: list = []
+        unbundle, rec = timed_run(
+            flipped, t_end, grid_points, mixed, state=start, snapshots=snaps
+        )
         unbundled, separated = rec[:, 1] < 3, rec[:, 2] > SEPARATED
         w0, w_end = rec[0, 1], rec[-1, 1]
         half = np.abs(rec[:, 1] - w0) >= abs(w_end - w0) / 2
+        start_regime = bundle.summary()["regime"]
+        final = unbundle.summary()
         results[name] = {
             "bu_filament": bu,
             "t_bundle": t_bundle,
             "bundled_at_bu_n": bundled_at,
-            "start_regime": bundle.summary()["regime"],
+            "start_regime": start_regime,
             "t_unbundle": float(rec[np.argmax(unbundled), 0])
             if unbundled.any()
             else np.inf,
@@ -145,10 +171,39 @@ def main(
             else np.inf,
             "winding_mixed": (float(w0), float(w_end)),
             "distance_mixed": (float(rec[0, 2]), float(rec[-1, 2])),
-            "final": unbundle.summary(),
+            "final": final,
         }
-        ax = fig.add_subplot(1, len(cases), k + 1, projection="3d")
-        plot_shapes_3d(unbundle.positions, ax, title=f"{name}: reversed {reversed_ids}")
+        frames = [(0.0, bundle.positions)] + snaps + [(unbundle.t, unbundle.positions)]
+        lim = shape_limit(*(pos for _, pos in frames))
+        colors = ["C1" if sg < 0 else "C0" for sg in signs]
+        prepared = (
+            "" if bundled_at == (num - 1) * bu else f", made at Bu_N = {bundled_at:g}"
+        )
+        for c, (t, pos) in enumerate(frames[:cols]):
+            ax = fig.add_subplot(len(cases), cols, k * cols + c + 1, projection="3d")
+            if c == 0:
+                text = (
+                    f"{name}, {word} = +-{bu_paper:g}\nstart: {start_regime}{prepared}"
+                )
+            else:
+                text = f"t = {t:.3g} after reversal, {classify_regime(pos)}"
+                note = validity_note(validity(pos, scene.eps_a, scene.eps_h))
+                text += f"\n{note}" if note else ""
+            plot_shapes_3d(
+                pos,
+                ax,
+                title=text,
+                lim=lim,
+                colors=colors,
+                marked=reversed_ids,
+                numbers=True,
+            )
+    fig.suptitle(
+        f"Figs. 11 and 12: unbundling, Bu read as {word}; blue co-rotating, orange "
+        "counter-rotating (red dot at the base); x, y at one equal scale per row",
+        fontsize=10,
+        y=0.995,
+    )
     save_figure(fig, out / f"unbundling_{reading}.png")
     return results
 
