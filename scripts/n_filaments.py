@@ -1,4 +1,5 @@
-"""Paper Figs. 9 and 10: symmetric rings of N = 3 and 6, and three asymmetric filaments.
+"""Paper Figs. 9 and 10 (labels ``NFilaments_SS3``, ``Asymmetry``): symmetric rings of
+N = 3 and 6, and three asymmetric filaments.
 
 Fig. 9: N = 3 and N = 6 evenly on the circle of diameter h0 at the paper's N-filament
 number Bu_N = 60 (per filament Bu_N / (N - 1)), solved as one filament (Eq. eq:finalN):
@@ -29,8 +30,13 @@ import matplotlib.pyplot as plt
 import numpy as np
 from pde import CallbackTracker
 
-from bundling_pde.diagnostics import winding_angle
-from bundling_pde.plotting import plot_shapes_3d, save_figure
+from bundling_pde.diagnostics import classify_regime, validity, winding_angle
+from bundling_pde.plotting import (
+    plot_shapes_3d,
+    save_figure,
+    shape_limit,
+    validity_note,
+)
 from bundling_pde.run import make_pde, solve_scene
 from bundling_pde.scene import Scene
 
@@ -80,16 +86,29 @@ def main(grid_points: int = 128, t_end: float = 3.0, out: Path = OUT) -> dict:
         "asymmetric": ASYMMETRIC,
         "asymmetric, eps_h = 0.1": ASYMMETRIC_H01,
     }
+    labels = {
+        "N = 3": "Fig. 9, N = 3: Bu_N = 60\n(Bu_j = 30), eps_h = 0.1",
+        "N = 6": "Fig. 9, N = 6: Bu_N = 60\n(Bu_j = 12), eps_h = 0.1",
+        "asymmetric": "Fig. 10: Bu_j = 30,\neps_h = 0.3 (3:1 spacing)",
+        "asymmetric, eps_h = 0.1": "Fig. 10, other reading:\nBu_j = 30, eps_h = 0.1",
+    }
     snapshots = (0.02, 0.05, 0.1)
-    fig = plt.figure(figsize=(13, 3.3 * len(cases)))
+    fig = plt.figure(figsize=(13, 3.6 * len(cases)))
+    fig.subplots_adjust(wspace=0.15, hspace=0.35)
     results = {}
     for row, (name, scene) in enumerate(cases.items()):
         run, snaps, events = first_times(scene, t_end, grid_points, snapshots)
         results[name] = {"events": events, "final": run.summary(), "t": run.t}
         frames = snaps + [(run.t, run.positions)]
+        lim = shape_limit(*(pos for _, pos in frames))
         for k, (t, pos) in enumerate(frames):
             ax = fig.add_subplot(len(cases), 4, 4 * row + k + 1, projection="3d")
-            plot_shapes_3d(pos, ax, title=f"{name}, t = {t:.3g}")
+            text = f"t = {t:.3g}, {classify_regime(pos)}"
+            note = validity_note(validity(pos, scene.eps_a, scene.eps_h))
+            text += f"\n{note}" if note else ""
+            if k == 0:
+                text = f"{labels[name]}\n{text}"
+            plot_shapes_3d(pos, ax, title=text, lim=lim, numbers=True)
     save_figure(fig, out / "n_filaments.png")
     return results
 
