@@ -51,7 +51,11 @@ def main(grid_points: int = 128, num: int = 61, bu_max: float = 60.0, out: Path 
     ax.plot(up.bu, up.bending_energy[:, 0], "k.-", lw=0.8, label="increasing Bu")
     ax.plot(down.bu, down.bending_energy[:, 0], "r.--", lw=0.8, label="decreasing Bu")
     ax.set(xscale="log", yscale="log", xlabel="Bu", ylabel=r"$\bar E_b$")
-    ax.set_title(f"two filaments, n = {grid_points}")
+    ax.set_title(
+        f"Fig. 7: steady E_b of the symmetric pair, eps_a = 1e-3, eps_h = 0.1, "
+        f"n = {grid_points}",
+        fontsize=9,
+    )
     ax.legend()
     save_figure(fig, Path(out) / "hysteresis.png")
     return {

@@ -32,7 +32,11 @@ def main(num: int = 400, out: Path = OUT) -> dict:
         (y_c, bu_max),
         (y_c + 0.05, 0.6 * bu_max),
     )
-    ax.set(xlabel="y (tip)", ylabel="Bu")
+    ax.set(xlabel="tip position y / h0 (filament 1, base at -1/2)", ylabel="Bu")
+    ax.set_title(
+        "Fig. 17: tip model, Bu against the tip position y (eps_a = 1e-3, eps_h = 0.1)",
+        fontsize=9,
+    )
     save_figure(fig, Path(out) / "tip_model.png")
     return {"bu_max": bu_max, "x": x_c, "y": y_c, "d": d_c}
 

@@ -134,7 +134,7 @@ def main(
     results = {}
     cols = len(SNAPSHOTS) + 2
     fig = plt.figure(figsize=(2.9 * cols, 3.1 * len(cases)))
-    fig.subplots_adjust(wspace=0.05, hspace=0.35)
+    fig.subplots_adjust(wspace=0.05, hspace=0.35, top=1 - 0.7 / (3.1 * len(cases)))
     word = "Bu_N" if reading == "ring" else "Bu_j"
     for k, name in enumerate(cases):
         num, bu_paper, reversed_ids = CASES[name]
