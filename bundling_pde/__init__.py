@@ -7,17 +7,23 @@ stokeslet hydrodynamic interactions and governed by the Bundling number Bu.
 
 from __future__ import annotations
 
+from . import _compat
 from . import solver as _solver  # noqa: F401  (registers solver="rosenbrock")
+from .base import FilamentPDE
+from .factory import make_pde
 from .model import BundlingPDE
-from .reduced import RingPDE
-from .run import make_pde, solve_scene, steady_state
+from .ring import RingPDE
+from .run import solve_scene, steady_state
 from .scene import Repulsion, Scene
 from .steady import newton_steady_state
 from .trackers import BendingEnergyTracker, DistanceTracker, SteadyStateTracker
 
+_compat.install()
+
 __all__ = [
     "BendingEnergyTracker",
     "BundlingPDE",
+    "FilamentPDE",
     "DistanceTracker",
     "Repulsion",
     "RingPDE",

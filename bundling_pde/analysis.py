@@ -40,6 +40,9 @@ from numpy.typing import ArrayLike
 from scipy.integrate import solve_ivp
 from scipy.optimize import minimize_scalar
 
+from .interactions import bending_coefficient
+from .scene import DEFAULT_EPS_A, DEFAULT_EPS_H
+
 __all__ = [
     "EPS_A_DEFAULT",
     "EPS_H_DEFAULT",
@@ -64,9 +67,9 @@ __all__ = [
     "bundling_instability_estimate",
 ]
 
-EPS_A_DEFAULT = 1e-3
+EPS_A_DEFAULT = DEFAULT_EPS_A
 """float: slenderness :math:`\\epsilon_a = a / L` used throughout the paper"""
-EPS_H_DEFAULT = 0.1
+EPS_H_DEFAULT = DEFAULT_EPS_H
 """float: relative spacing :math:`\\epsilon_h = h_0 / L` used throughout the paper"""
 
 TOY_MODEL_CRITICAL_B = 0.5
@@ -91,7 +94,7 @@ def log_factor(
     Returns:
         :class:`numpy.ndarray`: The factor :math:`\Lambda(d)`
     """
-    return 1 - np.log(eps_h * np.asarray(d, dtype=float)) / math.log(eps_a)
+    return bending_coefficient(d, eps_a, eps_h)
 
 
 def small_bu_coefficient(
@@ -116,7 +119,7 @@ def small_bu_coefficient(
     Returns:
         float: The coefficient :math:`c`
     """
-    return 1 / (1 - math.log(eps_h) / math.log(eps_a))
+    return 1 / float(bending_coefficient(1.0, eps_a, eps_h))
 
 
 def _solve_clamped_free(rhs: Polynomial) -> Polynomial:

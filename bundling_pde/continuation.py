@@ -33,7 +33,7 @@ check it).
 Stability: the leading eigenvalues (largest real part) of :math:`J` at every point,
 dense :func:`numpy.linalg.eigvals` up to 1024 unknowns (a symmetric pair at n = 128 has
 256), otherwise shift-invert :func:`scipy.sparse.linalg.eigs` about zero. A symmetric
-ring is continued with the reduced equation (:class:`~bundling_pde.reduced.RingPDE`),
+ring is continued with the reduced equation (:class:`~bundling_pde.ring.RingPDE`),
 so its eigenvalues are those of ring-symmetric perturbations only;
 ``full_spectrum=True`` takes them from the full
 :class:`~bundling_pde.model.BundlingPDE` at the expanded state instead.
@@ -74,10 +74,10 @@ from scipy import sparse
 from scipy.sparse.linalg import eigs, spsolve
 
 from .diagnostics import classify_regime, min_distance
+from .factory import DEFAULT_GRID_POINTS, make_pde
 from .model import BundlingPDE, make_grid
 from .operators import clamped_free_operators
-from .reduced import RingPDE
-from .run import DEFAULT_GRID_POINTS, make_pde
+from .ring import RingPDE
 from .scene import Scene
 from .steady import SteadyStateNotFound
 
@@ -95,7 +95,7 @@ class BundlingFamily:
             the first filament's Bu; an index k (0-based) varies only
             :math:`\mathrm{Bu}_k = p`
         grid_points (int): number of points along the arclength
-        reduce (bool or None): see :func:`~bundling_pde.run.make_pde`; a single
+        reduce (bool or None): see :func:`~bundling_pde.factory.make_pde`; a single
             filament's Bu breaks ring symmetry, so then the full PDE is used
     """
 
@@ -459,7 +459,7 @@ def continue_branch(
         tol (float): residual target max |f| (raised to the round-off floor)
         num_eigenvalues (int): leading eigenvalues stored per point
         full_spectrum (bool): eigenvalues of the full PDE for a reduced ring
-        reduce (bool or None): see :func:`~bundling_pde.run.make_pde`
+        reduce (bool or None): see :func:`~bundling_pde.factory.make_pde`
 
     Returns:
         :class:`Branch`

@@ -25,6 +25,7 @@ is the most advanced over its pairs.
    :nosignatures:
 
    pair_distances
+   windings
    min_distance
    winding_angle
    classify_regime
@@ -34,17 +35,17 @@ from __future__ import annotations
 
 import numpy as np
 
+from .interactions import pair_indices
+
 REGIMES = ("bent", "crossing", "bundled")
 """tuple: the regimes in the order of increasing Bu"""
 
 
 def pair_distances(positions: np.ndarray) -> dict[tuple[int, int], np.ndarray]:
     """In-plane distance d(s) of every pair (i, j), i < j (0-based)."""
-    nf = positions.shape[0]
     return {
-        (i, j): np.hypot(*(positions[i] - positions[j]))
-        for i in range(nf)
-        for j in range(i + 1, nf)
+        (int(i), int(j)): np.hypot(*(positions[i] - positions[j]))
+        for i, j in zip(*pair_indices(len(positions)), strict=True)
     }
 
 
@@ -62,6 +63,15 @@ def winding_angle(positions: np.ndarray, i: int = 0, j: int = 1) -> float:
     return float(angle[-1] - angle[0])
 
 
+def windings(positions: np.ndarray) -> list[float]:
+    """:func:`winding_angle` (radians) of every pair i < j, in the order of
+    :func:`~bundling_pde.interactions.pair_indices`."""
+    return [
+        winding_angle(positions, int(i), int(j))
+        for i, j in zip(*pair_indices(len(positions)), strict=True)
+    ]
+
+
 def classify_regime(
     positions: np.ndarray,
     *,
@@ -76,12 +86,9 @@ def classify_regime(
         bundle_winding (float): winding (radians) from which a pair is bundled
     """
     regime = 0
-    nf = positions.shape[0]
-    for i in range(nf):
-        for j in range(i + 1, nf):
-            wind = abs(winding_angle(positions, i, j))
-            if wind >= bundle_winding:
-                regime = 2
-            elif wind >= crossing_winding:
-                regime = max(regime, 1)
+    for wind in map(abs, windings(positions)):
+        if wind >= bundle_winding:
+            regime = 2
+        elif wind >= crossing_winding:
+            regime = max(regime, 1)
     return REGIMES[regime]

@@ -47,6 +47,9 @@ from functools import lru_cache
 
 import numpy as np
 
+from .interactions import bending_coefficient, pair_indices
+from .operators import cell_centres
+
 
 class IllPosedError(RuntimeError):
     """The state left the range where the model is well-posed."""
@@ -66,29 +69,21 @@ class NonFiniteStateError(IllPosedError):
 
 MIN_COEFFICIENT = 1e-3
 r"""float: smallest bending coefficient :math:`1 - \ln(\epsilon_h d)/\ln\epsilon_a`
-accepted. At zero the equation degenerates before it turns ill-posed: measured, the
-Bu = 60 pair without repulsion (n = 64) creeps along at d = 1.001 radii with steps of
-2e-7 and never crosses d = 1 radius. Stopping at 1e-3, i.e. d < 1.007 radii, turns
-that stall into an error."""
-
-
-def bending_coefficient(d, eps_a: float, eps_h: float):
-    r"""The antisymmetric bending coefficient :math:`1 - \ln(\epsilon_h d)/
-    \ln\epsilon_a` of a pair at distance `d` (negative below one radius)."""
-    with np.errstate(divide="ignore"):
-        return 1 - np.log(eps_h * np.asarray(d, dtype=float)) / np.log(eps_a)
+accepted. At zero the equation degenerates before it turns ill-posed (the dynamics
+stall just above one radius, with ever smaller steps; docs/stress.md); stopping at
+this value turns that stall into an error."""
 
 
 def contact_distance(eps_a: float, eps_h: float) -> float:
     r"""Distance below which two filaments touch: where the bending coefficient falls
     to :data:`MIN_COEFFICIENT`, :math:`d = (\epsilon_a/\epsilon_h)\,
-    \epsilon_a^{-c_\min}` (1.007 filament radii for the paper's eps_a)."""
+    \epsilon_a^{-c_\min}`."""
     return eps_a / eps_h * eps_a ** (-MIN_COEFFICIENT)
 
 
 def arclength(index: int, n: int) -> float:
     """Arclength of grid point `index` on the cell-centred grid of `n` points."""
-    return (index + 0.5) / n
+    return float(cell_centres(n)[index])
 
 
 def separations(positions: np.ndarray) -> np.ndarray:
@@ -106,7 +101,7 @@ def separations(positions: np.ndarray) -> np.ndarray:
 
 @lru_cache(maxsize=64)
 def _pair_indices(num: int) -> tuple[np.ndarray, np.ndarray]:
-    return np.triu_indices(num, k=1)
+    return pair_indices(num)
 
 
 def _pair(num: int, index: int) -> tuple[int, int]:

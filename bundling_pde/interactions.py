@@ -19,11 +19,49 @@ two in-plane components, then the grid; squared distances and coefficients have 
 
 from __future__ import annotations
 
+import math
+
+import numba as nb
 import numpy as np
 
 ROTATION = np.array([[0.0, -1.0], [1.0, 0.0]])
 r""":class:`numpy.ndarray`: the map :math:`\mathbf{v} \mapsto \mathbf{e}_z \times
 \mathbf{v}` in the plane"""
+
+
+def pair_indices(num_filaments: int) -> tuple[np.ndarray, np.ndarray]:
+    """The pairs (a, b), a < b, of `num_filaments` filaments as two index arrays, in
+    the order a = 0, b = 1, 2, ...; a = 1, b = 2, ... (0-based)."""
+    return np.triu_indices(num_filaments, k=1)
+
+
+@nb.njit(cache=True)
+def stokeslet_coefficient_ln(d2, ln_eps_a, ln_eps_h):  # pragma: no cover - compiled
+    r"""The stokeslet coefficient :math:`\mathcal{L} = \ln(\epsilon_h d) /
+    \ln\epsilon_a` from the squared distance `d2` (units of :math:`h_0`) and the
+    logarithms of :math:`\epsilon_a, \epsilon_h`; scalars or arrays, also inside
+    compiled kernels. This is the one place the formula is written."""
+    return (ln_eps_h + 0.5 * np.log(d2)) / ln_eps_a
+
+
+def stokeslet_coefficient(d2, eps_a: float, eps_h: float):
+    r""":math:`\mathcal{L} = \ln(\epsilon_h d)/\ln\epsilon_a` for squared distances
+    `d2` (units of :math:`h_0`); see :func:`stokeslet_coefficient_ln`."""
+    d2 = np.asarray(d2, dtype=float)
+    with np.errstate(divide="ignore"):
+        return stokeslet_coefficient_ln(d2, math.log(eps_a), math.log(eps_h))
+
+
+def stokeslet_coefficient_derivative(d2, eps_a: float):
+    r""":math:`\partial\mathcal{L}/\partial (d^2) = 1 / (2 d^2 \ln\epsilon_a)`."""
+    return 0.5 / (np.asarray(d2, dtype=float) * math.log(eps_a))
+
+
+def bending_coefficient(d, eps_a: float, eps_h: float):
+    r"""The antisymmetric bending coefficient :math:`1 - \mathcal{L}(d)` of a pair at
+    distance `d` (units of :math:`h_0`; negative below one filament radius)."""
+    d = np.asarray(d, dtype=float)
+    return 1 - stokeslet_coefficient(d * d, eps_a, eps_h)
 
 
 def cross_z(delta: np.ndarray) -> np.ndarray:

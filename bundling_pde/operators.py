@@ -42,6 +42,18 @@ CLOSURE_POINTS = 4
 """int: unknowns next to each end used by the ghost-point polynomial"""
 
 
+def cell_centres(n: int) -> np.ndarray:
+    """Arclengths :math:`s_i = (i + 1/2)/n` of the `n` cell-centred grid points."""
+    return (np.arange(n) + 0.5) / n
+
+
+def round_off_floor(n: int, scale: float = 1.0) -> float:
+    r"""Round-off floor of the fourth difference on `n` points,
+    :math:`16\,\epsilon_{\rm mach}\,n^4\,\max(1, |\mathbf{r}|)`, for positions of
+    size `scale`: no residual of the right-hand side can be trusted below it."""
+    return 16 * np.finfo(float).eps * n**4 * max(1.0, float(scale))
+
+
 def _ghost_weights(n: int, side: str, npts: int) -> tuple[np.ndarray, np.ndarray]:
     """Weights expressing the two ghost values of one end by nearby unknowns.
 
@@ -51,7 +63,7 @@ def _ghost_weights(n: int, side: str, npts: int) -> tuple[np.ndarray, np.ndarray
         value (its weight is zero at the free end).
     """
     h = 1.0 / n
-    s = (np.arange(n) + 0.5) * h
+    s = cell_centres(n)
     m = npts + 2  # polynomial degree + 1
     k = np.arange(m)
     if side == "clamped":

@@ -4,8 +4,8 @@ Bacteria tumble by reversing one or more motors for a short time and then return
 the run. With :class:`RotationProtocol` every filament's :math:`\mathrm{Bu}_j(t)` is
 a piecewise-constant function of time, and :class:`ProtocolPDE` solves the full
 equation of :mod:`bundling_pde.model` with those values, so repeated bundling and
-unbundling cycles run in one py-pde solve (numpy backend; the rate depends on time
-explicitly).
+unbundling cycles run in one py-pde solve (on either backend; the rate depends on
+time explicitly).
 
 Example (two filaments, one reverses for 0.2 of every 1.5 time units)::
 
@@ -111,27 +111,19 @@ class RotationProtocol:
 class ProtocolPDE(BundlingPDE):
     """The full bundling equation with Bundling numbers following a protocol.
 
+    The same as ``BundlingPDE(scene, protocol=protocol)``: the numpy rate, the
+    Jacobian and the compiled rate all evaluate the protocol at time t.
+
     Args:
         scene (:class:`~bundling_pde.scene.Scene`): bases and parameters (its own
             Bundling numbers are replaced by the protocol's)
         protocol (:class:`RotationProtocol`): Bu of every filament over time
     """
 
-    explicit_time_dependence = True
-
     def __init__(self, scene: Scene, protocol: RotationProtocol):
-        super().__init__(scene)
         if protocol.num_filaments != scene.num_filaments:
             raise ValueError(
                 f"protocol drives {protocol.num_filaments} filaments, the scene has "
                 f"{scene.num_filaments}"
             )
-        self.protocol = protocol
-
-    def bundling_numbers(self, t: float) -> np.ndarray:
-        """Bundling numbers of all filaments at time `t`, from the protocol."""
-        return self.protocol(t)
-
-    def make_evolution_rate(self, state, backend):
-        """No compiled rate: the numpy path evaluates the protocol."""
-        raise NotImplementedError("ProtocolPDE runs on the numpy backend")
+        super().__init__(scene, protocol=protocol)

@@ -1,10 +1,7 @@
 """From a scene to a solved run: pick the PDE the scene needs, solve, summarise.
 
-"Leave out what a scene does not need" lives here: a symmetric ring of identical
-filaments (the paper's pair included) is solved as one filament with the reduced
-equation (:class:`~bundling_pde.reduced.RingPDE`); any other scene with the full
-:class:`~bundling_pde.model.BundlingPDE`. Terms that are off in the scene (repulsion,
-bending coupling) are skipped inside the PDE.
+The PDE comes from :func:`~bundling_pde.factory.make_pde` (re-exported here), which
+leaves out what a scene does not need.
 
 .. autosummary::
    :nosignatures:
@@ -25,31 +22,12 @@ import numpy as np
 
 from . import solver as _solver  # noqa: F401  (registers solver="rosenbrock")
 from .diagnostics import classify_regime, min_distance, winding_angle
-from .model import BundlingPDE, make_grid
+from .factory import DEFAULT_GRID_POINTS, make_grid, make_pde
 from .operators import clamped_free_operators
-from .reduced import RingPDE
+from .ring import RingPDE
 from .scene import Scene
 from .storage import run_storage
 from .trackers import BendingEnergyTracker, DistanceTracker, SteadyStateTracker
-
-DEFAULT_GRID_POINTS = 128
-"""int: default number of grid points along the arclength"""
-
-
-def make_pde(scene: Scene, *, reduce: bool | None = None) -> BundlingPDE | RingPDE:
-    """The PDE for `scene`: the reduced ring equation when it applies.
-
-    Args:
-        scene (:class:`~bundling_pde.scene.Scene`): the scene
-        reduce (bool or None): `None` reduces whenever the scene is a symmetric ring;
-            `True` insists (error if it is not); `False` always solves in full
-    """
-    ring = scene.ring_symmetry()
-    if reduce is None:
-        reduce = ring >= 2
-    if reduce:
-        return RingPDE(scene)
-    return BundlingPDE(scene)
 
 
 @dataclass

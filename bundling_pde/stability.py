@@ -33,7 +33,7 @@ seven-point central stencil on nodes :math:`s_i = i h`, ghost values from the de
 polynomial through six nodes and the two end conditions), clamped at :math:`s = 0`,
 free at :math:`s = 1`; the repulsion is left out, as in the paper (it is below
 :math:`10^{-6}` at these distances). The same operator at a numerical steady state
-is the Jacobian of :class:`~bundling_pde.reduced.RingPDE` (second order,
+is the Jacobian of :class:`~bundling_pde.ring.RingPDE` (second order,
 cell-centred) up to discretisation, which the tests check.
 
 Measured (n = 128 tracking at 85 values in [0.1, 2.2], ansatz operator on 200
@@ -70,7 +70,9 @@ from scipy import sparse
 
 from .analysis import small_bu_x1_polynomial, small_bu_y2_polynomial
 from .continuation import BundlingFamily, leading_eigenvalues
-from .scene import Scene
+from .interactions import stokeslet_coefficient
+from .operators import cell_centres
+from .scene import DEFAULT_EPS_A, DEFAULT_EPS_H, Scene
 
 
 @lru_cache(maxsize=16)
@@ -146,7 +148,7 @@ def _reference_polynomials(bu_ref, eps_a, eps_h):
 
 
 def reference_critical_point(
-    *, bu_ref: float = 1.0, eps_a: float = 1e-3, eps_h: float = 0.1
+    *, bu_ref: float = 1.0, eps_a: float = DEFAULT_EPS_A, eps_h: float = DEFAULT_EPS_H
 ) -> tuple[float, float, float]:
     """:math:`[s_{oc}, x_{oc}, y_{oc}]` of the small-Bu solution at `bu_ref`."""
     xo, yo = _reference_polynomials(bu_ref, eps_a, eps_h)
@@ -215,7 +217,7 @@ def critical_point_track(
     if not fam.reduced or fam.eq1.num_filaments != 2:
         raise ValueError("scene must be a symmetric pair of filaments")
     n = grid_points
-    s = (np.arange(n) + 0.5) / n
+    s = cell_centres(n)
     u = fam.straight()
     rows = []
     for bu in np.asarray(bu_values, dtype=float):
@@ -239,8 +241,8 @@ def ansatz_base_state(
     critical: tuple[float, float, float],
     *,
     bu_ref: float = 1.0,
-    eps_a: float = 1e-3,
-    eps_h: float = 0.1,
+    eps_a: float = DEFAULT_EPS_A,
+    eps_h: float = DEFAULT_EPS_H,
 ):
     r"""Base state of Eq. ``guess`` and its fourth derivatives.
 
@@ -274,8 +276,8 @@ def linear_operator(
     y_b4: np.ndarray,
     d4: np.ndarray,
     *,
-    eps_a: float = 1e-3,
-    eps_h: float = 0.1,
+    eps_a: float = DEFAULT_EPS_A,
+    eps_h: float = DEFAULT_EPS_H,
 ) -> np.ndarray:
     r"""The matrix of Eq. ``eq:linear``, :math:`\sigma \hat{\mathbf r} = L
     \hat{\mathbf r}`, on the unknowns :math:`(\hat x_1..\hat x_n, \hat y_1..\hat y_n)`.
@@ -287,7 +289,7 @@ def linear_operator(
     """
     rho2 = x_b**2 + y_b**2
     ln_a = math.log(eps_a)
-    coeff = 1 - np.log(eps_h * 2 * np.sqrt(rho2)) / ln_a
+    coeff = 1 - stokeslet_coefficient(4 * rho2, eps_a, eps_h)  # pair distance 2 |r|
     a11 = x_b * x_b4 / (ln_a * rho2) + bu * x_b * y_b / rho2**2
     a12 = y_b * x_b4 / (ln_a * rho2) + bu * (y_b**2 - x_b**2) / (2 * rho2**2)
     a21 = x_b * y_b4 / (ln_a * rho2) + bu * (y_b**2 - x_b**2) / (2 * rho2**2)
@@ -306,8 +308,8 @@ def ansatz_leading_eigenvalues(
     track: CriticalTrack,
     *,
     intervals: int = 200,
-    eps_a: float = 1e-3,
-    eps_h: float = 0.1,
+    eps_a: float = DEFAULT_EPS_A,
+    eps_h: float = DEFAULT_EPS_H,
 ) -> np.ndarray:
     """Leading eigenvalue (largest real part) of Eq. ``eq:linear`` at the ansatz.
 

@@ -21,6 +21,7 @@ from pathlib import Path
 import numpy as np
 from pde import FileStorage
 
+from .factory import make_pde
 from .scene import Scene
 
 FORMAT = "bundling_pde.run/1"
@@ -101,8 +102,6 @@ def load_run(path: str | Path) -> StoredRun:
     Raises:
         ValueError: if the file is missing or was not written by bundling_pde
     """
-    from .run import make_pde
-
     path = Path(path)
     _check_run_file(path)
     storage = FileStorage(path, write_mode="read_only")

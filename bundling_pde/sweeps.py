@@ -48,7 +48,8 @@ from typing import Any
 import numpy as np
 
 from .diagnostics import classify_regime, min_distance
-from .run import DEFAULT_GRID_POINTS, make_pde, solve_scene
+from .factory import DEFAULT_GRID_POINTS, make_pde
+from .run import solve_scene
 from .scene import Scene
 from .solver import SolverInstability
 

@@ -1,7 +1,7 @@
 r"""py-pde trackers for bundling runs: bending energy, distance and steady state.
 
 Each tracker takes the PDE (a :class:`~bundling_pde.model.BundlingPDE` or
-:class:`~bundling_pde.reduced.RingPDE`) so it can read the positions of every
+:class:`~bundling_pde.ring.RingPDE`) so it can read the positions of every
 filament, also when a symmetric scene is solved as one filament. Intervals are in
 simulation time by default, so runs are reproducible.
 

@@ -8,7 +8,7 @@ import pytest
 from bundling_pde import guards
 from bundling_pde.cli import main
 from bundling_pde.model import BundlingPDE
-from bundling_pde.reduced import RingPDE
+from bundling_pde.ring import RingPDE
 from bundling_pde.run import solve_scene
 from bundling_pde.scene import Repulsion, Scene
 

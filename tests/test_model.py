@@ -7,7 +7,7 @@ import pytest
 
 from bundling_pde.model import BundlingPDE
 from bundling_pde.operators import clamped_free_operators
-from bundling_pde.reduced import RingPDE, beta_n
+from bundling_pde.ring import RingPDE, beta_n
 from bundling_pde.run import make_pde, solve_scene
 from bundling_pde.scene import Repulsion, Scene
 

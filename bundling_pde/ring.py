@@ -30,17 +30,15 @@ holds only filament 1 (labels ``x1, y1``); :meth:`RingPDE.expand` rebuilds the o
 from __future__ import annotations
 
 import math
-from collections.abc import Callable
 
 import numba as nb
 import numpy as np
-from pde import CartesianGrid, FieldCollection, PDEBase, ScalarField
+from pde import FieldCollection, ScalarField
 from scipy import sparse
 
-from . import guards
 from . import interactions as ia
 from .assembly import PatternAssembler
-from .model import bending_energy, make_grid
+from .base import FilamentPDE
 from .operators import clamped_free_operators
 from .scene import Scene
 
@@ -60,29 +58,43 @@ def _repulsion_ring_sum(num_filaments: int, q: float) -> float:
     return float(np.sum((1 - np.cos(phi)) * w2 ** (-(q + 2) / 2)))
 
 
-class RingPDE(PDEBase):
+class RingPDE(FilamentPDE):
     r"""Filament 1 of a symmetric ring of N identical filaments (Eq. ``eq:finalN``).
+
+    .. math::
+        \partial_t \mathbf{r} + K(|\mathbf{r}|)\, \partial_s^4 \mathbf{r}
+        = \frac{(N-1)\,\mathrm{Bu}}{2}\,
+          \frac{\mathbf{e}_z \times \mathbf{r}}{|\mathbf{r}|^2}
+          + k S_N \frac{q c^q}{|\mathbf{r}|^{q+2}} \mathbf{r}, \qquad
+        K = 1 + \frac{\beta_N}{\ln\epsilon_a} - \mathcal{L}(|\mathbf{r}|),
+
+    with :math:`\mathcal{L}` the stokeslet coefficient of
+    :mod:`bundling_pde.interactions` (at the distance :math:`|\mathbf{r}|` from the
+    centre) and :math:`K = 1` without bending coupling.
 
     Args:
         scene (:class:`~bundling_pde.scene.Scene`): a ring scene
             (:meth:`~bundling_pde.scene.Scene.ring_symmetry` must be N >= 2)
+        protocol (optional): Bundling numbers over time (see
+            :class:`~bundling_pde.base.FilamentPDE`); every filament must keep the
+            same value, or the ring is no longer symmetric
     """
 
-    explicit_time_dependence = False
+    stored_filaments = 1
 
-    def __init__(self, scene: Scene):
-        super().__init__()
+    def __init__(self, scene: Scene, *, protocol=None):
+        super().__init__(scene, protocol=protocol)
         num = scene.ring_symmetry()
         if num < 2:
             raise ValueError(
                 "RingPDE needs N >= 2 identical filaments evenly on the circle of "
                 "diameter 1 about the origin (see Scene.ring)"
             )
-        self.scene = scene
+        if np.ptp(self._bu_values, axis=1).max() > 0:
+            raise ValueError("protocol: a ring needs the same Bu on every filament")
         self.num_filaments = num
         self.beta = beta_n(num)
-        bu = float(scene.bundling_number[0])
-        self._rotlet = (num - 1) * bu / 2
+        self._rotlet_factor = (num - 1) / 2  # rotlet coefficient per unit Bu
         rep = scene.repulsion
         self._rep_q = rep.q if rep is not None else 4.0
         self._rep_amp = (
@@ -95,14 +107,6 @@ class RingPDE(PDEBase):
         theta = 2 * np.pi * np.arange(num) / num
         c, s = np.cos(theta), np.sin(theta)
         self._rotations = np.moveaxis(np.array([[c, -s], [s, c]]), -1, 0)  # (N, 2, 2)
-
-    def get_initial_state(self, grid: CartesianGrid | int) -> FieldCollection:
-        """Filament 1 straight, on `grid` (a grid or its number of points)."""
-        grid = make_grid(grid)
-        b = self.scene.bases[0]
-        return FieldCollection(
-            [ScalarField(grid, b[0], label="x1"), ScalarField(grid, b[1], label="y1")]
-        )
 
     def filament_positions(self, state: FieldCollection) -> np.ndarray:
         """Positions of all N filaments, shape (N, 2, n), by rotating filament 1."""
@@ -123,9 +127,18 @@ class RingPDE(PDEBase):
         scene = self.scene
         if not scene.bending_coupling:
             return 1.0, 0.0
-        ln_a = math.log(scene.eps_a)
-        coeff = 1 + (self.beta - math.log(scene.eps_h) - 0.5 * np.log(rho2)) / ln_a
-        return coeff, (-0.5 / (rho2 * ln_a) if derivative else None)
+        coeff = (
+            1
+            + self.beta / math.log(scene.eps_a)
+            - ia.stokeslet_coefficient(rho2, scene.eps_a, scene.eps_h)
+        )
+        if not derivative:
+            return coeff, None
+        return coeff, -ia.stokeslet_coefficient_derivative(rho2, scene.eps_a)
+
+    def _rotlet(self, t: float) -> float:
+        """Rotlet coefficient (N - 1) Bu / 2 at time `t`."""
+        return self._rotlet_factor * float(self.bundling_numbers(t)[0])
 
     def rate_array(self, data: np.ndarray, t: float = 0) -> np.ndarray:
         """The numpy right-hand side on a raw state array (shape of ``state.data``)."""
@@ -134,27 +147,20 @@ class RingPDE(PDEBase):
         d4r = op.fourth_derivative(r, self._base[0])
         rho2 = r[0] ** 2 + r[1] ** 2
         coeff, _ = self._coefficient(rho2, derivative=False)
-        rate = -coeff * d4r + ia.rotlet(r, rho2, self._rotlet)
+        rate = -coeff * d4r + ia.rotlet(r, rho2, self._rotlet(t))
         if self._rep_amp:
             rate += ia.repulsion_factor(rho2, self._rep_amp, self._rep_q) * r
         return rate.reshape(data.shape)
 
-    def evolution_rate(self, state: FieldCollection, t: float = 0) -> FieldCollection:
-        """Evaluate the right-hand side with numpy."""
-        rate = state.copy(label="evolution rate")
-        rate.data[:] = self.rate_array(np.asarray(state.data), t)
-        return rate
+    def _rate_kernel(self):
+        return _ring_rate_kernel
 
-    def make_evolution_rate(self, state: FieldCollection, backend) -> Callable:
-        """Compiled right-hand side for py-pde's numba backend."""
-        if getattr(backend, "name", backend) != "numba":
-            raise NotImplementedError(f"no compiled rate for backend {backend}")
-        op = clamped_free_operators(state.grid.shape[0])
+    def _kernel_args(self, n: int) -> tuple:
         scene = self.scene
-        args = (
-            op.d4_bands,
+        return (
+            clamped_free_operators(n).d4_bands,
             self._base[0].copy(),
-            self._rotlet,
+            self._rotlet_factor,
             math.log(scene.eps_a),
             math.log(scene.eps_h),
             self.beta,
@@ -162,14 +168,6 @@ class RingPDE(PDEBase):
             float(self._rep_amp),
             float(self._rep_q),
         )
-        kernel = _ring_rate_kernel
-
-        def evolution_rate(state_data: np.ndarray, t: float = 0) -> np.ndarray:
-            out = np.empty_like(state_data)
-            kernel(state_data, out, *args)
-            return out
-
-        return evolution_rate
 
     def jacobian(self, state_data: np.ndarray, t: float = 0) -> sparse.csc_matrix:
         """Sparse Jacobian of the flattened state (x1 then y1)."""
@@ -177,7 +175,7 @@ class RingPDE(PDEBase):
         n = r.shape[-1]
         assembler, d4 = self._jacobian_pattern(n)
         rho2 = r[0] ** 2 + r[1] ** 2
-        point = ia.rotlet_derivative(r, rho2, self._rotlet)  # (2, 2, n)
+        point = ia.rotlet_derivative(r, rho2, self._rotlet(t))  # (2, 2, n)
         if self._rep_amp:
             point += ia.repulsion_derivative(r, rho2, self._rep_amp, self._rep_q)
         bending = -d4.data
@@ -205,18 +203,6 @@ class RingPDE(PDEBase):
             self._cache[key] = (pattern, d4)
         return self._cache[key]
 
-    def make_scipy_jacobian(self, state: FieldCollection) -> Callable:
-        """The Jacobian in SciPy's ``jac(t, y)`` convention."""
-        shape = state.data.shape
-
-        def jac(t: float, y: np.ndarray) -> sparse.csc_matrix:
-            return sparse.csc_matrix(self.jacobian(y.reshape(shape), t))
-
-        return jac
-
-    check_guards: bool = True
-    """bool: check finiteness, contact and crossing after every step"""
-
     def _positions_of(self, state_data: np.ndarray, count: int = 2) -> np.ndarray:
         r"""Positions (count, 2, n) of filaments 1 to `count`.
 
@@ -226,56 +212,18 @@ class RingPDE(PDEBase):
         other together with the adjacent one, which is the closest."""
         return self._rotations[:count] @ np.asarray(state_data).reshape(2, -1)
 
-    def make_post_step_hook(self, state: FieldCollection, backend="numpy"):
-        """py-pde's post-step hook: the guard rails of :mod:`bundling_pde.guards`
-        applied to the expanded ring (see
-        :meth:`~bundling_pde.model.BundlingPDE.make_post_step_hook`).
-
-        Raises:
-            NotImplementedError: for the numba backend or with ``check_guards`` off
-        """
-        if not self.check_guards or getattr(backend, "name", backend) == "numba":
-            raise NotImplementedError("guards run on the numpy backend only")
-        scene = self.scene
-
-        def post_step_hook(state_data, t, post_step_data):
-            sep = guards.check_positions(
-                self._positions_of(state_data),
-                t,
-                scene.eps_a,
-                scene.eps_h,
-                previous=post_step_data,
-                labels=["x1", "y1"],
-                data=state_data,
-            )
-            return state_data, sep
-
-        return post_step_hook, guards.separations(self._positions_of(state.data))
-
-    def describe_instability(self, state_data: np.ndarray, t: float) -> str:
-        """One line on where the state went wrong (non-finite entries, closest pair)."""
-        return guards.describe_positions(
-            self._positions_of(state_data),
-            t,
-            self.scene.eps_a,
-            self.scene.eps_h,
-            labels=["x1", "y1"],
-            data=state_data,
-        )
-
-    def bending_energy(self, state: FieldCollection) -> np.ndarray:
-        r"""Bending energy :math:`\int_0^1 |\partial_s^2\mathbf{r}|^2 ds` of each of the
-        N filaments (all equal by symmetry)."""
-        return bending_energy(self.filament_positions(state), self.scene.bases)
+    def _guard_positions(self, state_data: np.ndarray) -> np.ndarray:
+        return self._positions_of(state_data)
 
 
 @nb.njit(cache=True)
 def _ring_rate_kernel(
     data,
     out,
+    bu,
     bands,
     base,
-    rotlet,
+    rotlet_factor,
     ln_eps_a,
     ln_eps_h,
     beta,
@@ -284,6 +232,7 @@ def _ring_rate_kernel(
     rep_q,
 ):  # pragma: no cover - compiled
     n = data.shape[1]
+    rotlet = rotlet_factor * bu[0]
     rep_exp = -(rep_q + 2.0) / 2.0
     for i in range(n):
         d4x = 0.0
@@ -298,7 +247,11 @@ def _ring_rate_kernel(
         rho2 = x * x + y * y
         coeff = 1.0
         if coupling:
-            coeff = 1.0 + (beta - ln_eps_h - 0.5 * np.log(rho2)) / ln_eps_a
+            coeff = (
+                1.0
+                + beta / ln_eps_a
+                - ia.stokeslet_coefficient_ln(rho2, ln_eps_a, ln_eps_h)
+            )
         out[0, i] = -coeff * d4x - rotlet * y / rho2
         out[1, i] = -coeff * d4y + rotlet * x / rho2
         if rep_amp > 0:

@@ -1,0 +1,299 @@
+r"""The interface every filament PDE offers, and what all of them share.
+
+A filament PDE is a py-pde :class:`~pde.pdes.base.PDEBase` whose state is a
+:class:`~pde.fields.FieldCollection` of :class:`~pde.fields.ScalarField` with labels
+``x1, y1, x2, y2, ...`` on ``CartesianGrid([[0, 1]], n)`` (arclength, cell-centred).
+The solvers, Newton, continuation, trackers and storage use a filament PDE only
+through :class:`FilamentPDE`:
+
+* :meth:`FilamentPDE.rate_array` and :meth:`FilamentPDE.jacobian` on raw arrays (the
+  ordering of ``state.data.ravel()``), which a subclass implements;
+* :meth:`FilamentPDE.filament_positions` (every filament, also those a reduced PDE
+  does not store) and :meth:`FilamentPDE.bending_energy`;
+* the guard rails (:meth:`FilamentPDE.make_post_step_hook`,
+  :meth:`FilamentPDE.describe_instability`, see :mod:`bundling_pde.guards`);
+* :meth:`FilamentPDE.bundling_numbers`, the Bundling number of every filament at
+  time t.
+
+Time dependence is data, not an override: the Bundling numbers come from the scene,
+or from a piecewise-constant protocol (times :math:`t_k`, values
+:math:`\mathrm{Bu}_j^{(k)}` from :math:`t_k` on) given to the constructor, and the
+numpy rate, the Jacobian and the compiled (numba) rate all read them through the same
+table. A subclass cannot override :meth:`~FilamentPDE.bundling_numbers` (it is
+refused when the class is created), so no path can miss the time dependence.
+
+.. autosummary::
+   :nosignatures:
+
+   FilamentPDE
+   make_grid
+   straight_state
+   bending_energy
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+
+import numba as nb
+import numpy as np
+from pde import CartesianGrid, FieldCollection, PDEBase, ScalarField
+from scipy import sparse
+
+from . import guards
+from .operators import clamped_free_operators
+from .scene import Scene
+
+
+def make_grid(grid: CartesianGrid | int) -> CartesianGrid:
+    """The 1D arclength grid ``CartesianGrid([[0, 1]], n)`` (or check a given one)."""
+    if isinstance(grid, CartesianGrid):
+        if grid.dim != 1 or not np.allclose(grid.axes_bounds[0], (0, 1)):
+            raise ValueError("the grid must be CartesianGrid([[0, 1]], n)")
+        clamped_free_operators(grid.shape[0])  # validates n
+        return grid
+    clamped_free_operators(grid)  # validates the number of points
+    return CartesianGrid([[0.0, 1.0]], int(grid))
+
+
+def straight_state(
+    scene: Scene, grid: CartesianGrid | int, *, num_filaments: int | None = None
+) -> FieldCollection:
+    r"""The straight start :math:`\mathbf{r}(s, 0) = \mathbf{r}_0` of the filaments.
+
+    Args:
+        scene (:class:`~bundling_pde.scene.Scene`): the scene
+        grid (:class:`~pde.grids.CartesianGrid` or int): the grid, or its number of
+            points on [0, 1]
+        num_filaments (int, optional): only the first filaments (a reduced PDE
+            stores fewer than the scene has); default all
+    """
+    grid = make_grid(grid)
+    count = scene.num_filaments if num_filaments is None else num_filaments
+    fields = [
+        ScalarField(grid, scene.bases[k, c], label=f"{'xy'[c]}{k + 1}")
+        for k in range(count)
+        for c in range(2)
+    ]
+    return FieldCollection(fields)
+
+
+def bending_energy(positions: np.ndarray, bases: np.ndarray) -> np.ndarray:
+    r""":math:`\bar E_b = \int_0^1 |\partial_s^2 \mathbf{r}|^2 ds` (the paper's
+    dimensionless form) of every filament, for positions of shape (N, 2, n)."""
+    n = positions.shape[-1]
+    curv = clamped_free_operators(n).second_derivative(positions, bases)
+    return (curv**2).sum(axis=(1, 2)) / n
+
+
+@nb.njit(cache=True)
+def protocol_value(times, values, t):  # pragma: no cover - compiled
+    """Row of `values` in force at time `t` (``values[k]`` from ``times[k]`` on)."""
+    k = np.searchsorted(times, t, side="right") - 1
+    return values[max(k, 0)]
+
+
+class FilamentPDE(PDEBase):
+    """Base of the filament PDEs: the interface of the numerics, and shared code.
+
+    Subclasses implement :meth:`rate_array`, :meth:`jacobian`,
+    :meth:`filament_positions` and, for the numba backend, :meth:`_rate_kernel` with
+    :meth:`_kernel_args`. A subclass whose state holds fewer filaments than the scene
+    sets :attr:`stored_filaments` and :meth:`_guard_positions`.
+
+    Args:
+        scene (:class:`~bundling_pde.scene.Scene`): filaments and parameters
+        protocol (optional): Bundling numbers over time, an object with arrays
+            ``times`` (increasing, the first 0) and ``values`` (one row per time, one
+            column per filament), e.g. a
+            :class:`~bundling_pde.protocols.RotationProtocol`; default the scene's
+            constant numbers
+    """
+
+    check_guards: bool = True
+    """bool: check finiteness, contact and crossing after every step"""
+
+    def __init_subclass__(cls, **kwargs):
+        super().__init_subclass__(**kwargs)
+        if "bundling_numbers" in cls.__dict__:
+            raise TypeError(
+                f"{cls.__name__} overrides bundling_numbers: pass protocol= to "
+                "FilamentPDE.__init__ instead, so the numpy, Jacobian and compiled "
+                "paths all see the same time dependence"
+            )
+
+    def __init__(self, scene: Scene, *, protocol=None):
+        super().__init__()
+        if not isinstance(scene, Scene):
+            raise TypeError("scene must be a bundling_pde.Scene")
+        self.scene = scene
+        self.protocol = protocol
+        if protocol is None:
+            times = np.zeros(1)
+            values = np.array(scene.bundling_number, dtype=float)[None, :]
+        else:
+            times = np.asarray(protocol.times, dtype=float)
+            values = np.atleast_2d(np.asarray(protocol.values, dtype=float))
+            if values.shape != (len(times), scene.num_filaments):
+                raise ValueError(
+                    f"protocol drives {values.shape[-1]} filaments at {len(times)} "
+                    f"times, the scene has {scene.num_filaments} filaments"
+                )
+        self._bu_times = np.ascontiguousarray(times)
+        self._bu_values = np.ascontiguousarray(values)
+        self.explicit_time_dependence = len(times) > 1
+
+    stored_filaments: int | None = None
+    """int or None: filaments held in the state (None: all of the scene's)"""
+
+    @property
+    def num_stored(self) -> int:
+        """int: number of filaments whose coordinates the state holds"""
+        return self.stored_filaments or self.scene.num_filaments
+
+    @property
+    def labels(self) -> list[str]:
+        """list of str: the labels of the state's fields"""
+        return self.scene.labels[: 2 * self.num_stored]
+
+    def bundling_numbers(self, t: float) -> np.ndarray:
+        """Bundling number of every filament at time `t` (the scene's, or the
+        protocol's piece in force at `t`)."""
+        return protocol_value(self._bu_times, self._bu_values, float(t))
+
+    # -- state -----------------------------------------------------------------------
+    def get_initial_state(self, grid: CartesianGrid | int) -> FieldCollection:
+        """The straight start on `grid` (a grid or its number of points)."""
+        return straight_state(self.scene, grid, num_filaments=self.num_stored)
+
+    def filament_positions(self, state: FieldCollection) -> np.ndarray:
+        """Positions of every filament of the scene, a new array (N, 2, n)."""
+        raise NotImplementedError
+
+    def _check_state(self, state: FieldCollection) -> int:
+        """Number of grid points of `state`, after checking its fields."""
+        expected = 2 * self.num_stored
+        if not isinstance(state, FieldCollection) or len(state) != expected:
+            raise ValueError(
+                f"state must be a FieldCollection of {expected} scalar fields "
+                f"({', '.join(self.labels)})"
+            )
+        return state.grid.shape[0]
+
+    # -- right-hand side -------------------------------------------------------------
+    def rate_array(self, data: np.ndarray, t: float = 0) -> np.ndarray:
+        """The numpy right-hand side on a raw state array (shape of ``state.data``)."""
+        raise NotImplementedError
+
+    def jacobian(self, state_data: np.ndarray, t: float = 0) -> sparse.spmatrix:
+        r"""Sparse Jacobian :math:`\partial \dot{\mathbf{r}} / \partial \mathbf{r}` of
+        the flattened state (the ordering of ``state.data.ravel()``)."""
+        raise NotImplementedError
+
+    def evolution_rate(self, state: FieldCollection, t: float = 0) -> FieldCollection:
+        """Evaluate the right-hand side with numpy."""
+        self._check_state(state)
+        rate = state.copy(label="evolution rate")
+        rate.data[:] = self.rate_array(np.asarray(state.data), t)
+        return rate
+
+    def _rate_kernel(self) -> Callable:
+        """The module-level compiled kernel ``kernel(data, out, bu, *args)``."""
+        raise NotImplementedError(f"{type(self).__name__} has no compiled rate")
+
+    def _kernel_args(self, n: int) -> tuple:
+        """The arguments of :meth:`_rate_kernel` after `bu` for `n` grid points."""
+        raise NotImplementedError
+
+    def make_evolution_rate(self, state: FieldCollection, backend) -> Callable:
+        """Compiled right-hand side for py-pde's numba backend.
+
+        The work is done by a module-level kernel compiled once and cached on disk;
+        the returned closure binds this PDE's parameters and looks up the Bundling
+        numbers at time t in the same table as :meth:`bundling_numbers`.
+        """
+        if getattr(backend, "name", backend) != "numba":
+            raise NotImplementedError(f"no compiled rate for backend {backend}")
+        n = self._check_state(state)
+        kernel = self._rate_kernel()
+        args = self._kernel_args(n)
+        times, values = self._bu_times, self._bu_values
+
+        def evolution_rate(state_data: np.ndarray, t: float = 0) -> np.ndarray:
+            out = np.empty_like(state_data)
+            kernel(state_data, out, protocol_value(times, values, t), *args)
+            return out
+
+        return evolution_rate
+
+    def make_scipy_jacobian(self, state: FieldCollection) -> Callable:
+        """The Jacobian in SciPy's ``jac(t, y)`` convention, for py-pde's ScipySolver.
+
+        Example::
+
+            eq.solve(state, 10, solver="scipy", method="BDF",
+                     jac=eq.make_scipy_jacobian(state))
+        """
+        shape = state.data.shape
+
+        def jac(t: float, y: np.ndarray) -> sparse.csc_matrix:
+            return sparse.csc_matrix(self.jacobian(y.reshape(shape), t))
+
+        return jac
+
+    # -- guard rails (see :mod:`bundling_pde.guards`) ---------------------------------
+    def _guard_positions(self, state_data: np.ndarray) -> np.ndarray:
+        """Positions (M, 2, n) the guards check: by default every stored filament."""
+        return np.asarray(state_data).reshape(self.num_stored, 2, -1)
+
+    def make_post_step_hook(self, state: FieldCollection, backend="numpy"):
+        """py-pde's post-step hook: the guard rails of :mod:`bundling_pde.guards`.
+
+        The hook raises :class:`~bundling_pde.guards.IllPosedError` (a
+        :class:`RuntimeError`) when the state holds NaN/Inf, when two filaments are
+        closer than one radius (the bending coefficient is negative), or when they
+        passed through each other since the last step. It is plain numpy: on the
+        numba backend (which would compile it) it is not offered, so py-pde runs
+        without guards there; :class:`~bundling_pde.solver.RosenbrockSolver` on the
+        numpy backend, and py-pde's explicit and implicit solvers on the numpy
+        backend, call it after every accepted step. SciPy's solvers do not call it.
+
+        Raises:
+            NotImplementedError: for the numba backend or with ``check_guards`` off
+        """
+        if not self.check_guards or getattr(backend, "name", backend) == "numba":
+            raise NotImplementedError("guards run on the numpy backend only")
+        self._check_state(state)
+        scene, labels = self.scene, self.labels
+
+        def post_step_hook(state_data, t, post_step_data):
+            sep = guards.check_positions(
+                self._guard_positions(state_data),
+                t,
+                scene.eps_a,
+                scene.eps_h,
+                previous=post_step_data,
+                labels=labels,
+                data=state_data,
+            )
+            return state_data, sep
+
+        return post_step_hook, guards.separations(self._guard_positions(state.data))
+
+    def describe_instability(self, state_data: np.ndarray, t: float) -> str:
+        """One line on where the state went wrong (non-finite entries, closest pair);
+        used by :class:`~bundling_pde.solver.RosenbrockSolver` on step collapse."""
+        return guards.describe_positions(
+            self._guard_positions(state_data),
+            t,
+            self.scene.eps_a,
+            self.scene.eps_h,
+            labels=self.labels,
+            data=state_data,
+        )
+
+    # -- diagnostics -----------------------------------------------------------------
+    def bending_energy(self, state: FieldCollection) -> np.ndarray:
+        r"""Bending energy :math:`\bar E_b = \int_0^1 (x_{ss}^2 + y_{ss}^2)\, ds` of
+        every filament of the scene."""
+        return bending_energy(self.filament_positions(state), self.scene.bases)

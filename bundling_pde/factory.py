@@ -1,0 +1,62 @@
+"""From a scene to its PDE: the one place where "leave out what a scene does not
+need" is decided.
+
+A symmetric ring of identical filaments (the paper's pair included) is solved as one
+filament with the reduced equation (:class:`~bundling_pde.ring.RingPDE`); any other
+scene with the full :class:`~bundling_pde.model.BundlingPDE`. Terms that are off in
+the scene (repulsion, bending coupling) are skipped inside the PDE. A new model is one
+more branch here.
+
+.. autosummary::
+   :nosignatures:
+
+   make_pde
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from .base import FilamentPDE, make_grid, straight_state
+from .model import BundlingPDE
+from .ring import RingPDE
+from .scene import Scene
+
+__all__ = [
+    "DEFAULT_GRID_POINTS",
+    "FilamentPDE",
+    "make_grid",
+    "make_pde",
+    "straight_state",
+]
+
+DEFAULT_GRID_POINTS = 128
+"""int: default number of grid points along the arclength"""
+
+
+def make_pde(scene: Scene, *, reduce: bool | None = None, protocol=None) -> FilamentPDE:
+    """The PDE for `scene`: the reduced ring equation when it applies.
+
+    Args:
+        scene (:class:`~bundling_pde.scene.Scene`): the scene
+        reduce (bool or None): `None` reduces whenever the scene is a symmetric ring;
+            `True` insists (error if it is not); `False` always solves in full
+        protocol (optional): Bundling numbers over time (see
+            :class:`~bundling_pde.base.FilamentPDE`); a protocol that gives the
+            filaments different values is solved in full
+    """
+    if not isinstance(scene, Scene):
+        raise TypeError("scene must be a bundling_pde.Scene")
+    if reduce is None:
+        reduce = scene.ring_symmetry() >= 2 and (
+            protocol is None or not _unequal(protocol)
+        )
+    if reduce:
+        return RingPDE(scene, protocol=protocol)
+    return BundlingPDE(scene, protocol=protocol)
+
+
+def _unequal(protocol) -> bool:
+    """Whether a protocol gives the filaments different Bundling numbers."""
+    values = np.atleast_2d(np.asarray(protocol.values, dtype=float))
+    return bool(np.ptp(values, axis=1).max() > 0)
