@@ -31,26 +31,14 @@ corrected point. At the refined fold one eigenvalue of :math:`J` is zero (the te
 check it).
 
 Stability: the leading eigenvalues (largest real part) of :math:`J` at every point,
-dense :func:`numpy.linalg.eigvals` up to 1024 unknowns (a symmetric pair at n = 128 has
-256), otherwise shift-invert :func:`scipy.sparse.linalg.eigs` about zero. A symmetric
-ring is continued with the reduced equation (:class:`~bundling_pde.ring.RingPDE`),
-so its eigenvalues are those of ring-symmetric perturbations only;
-``full_spectrum=True`` takes them from the full
-:class:`~bundling_pde.model.BundlingPDE` at the expanded state instead.
-
-Measured (symmetric pair, default repulsion, from Bu = 0.05 to 60): one connected
-branch with four folds, in the order found (n = 64 / 128 / 256 / 512):
-
-* weakly bent -> unstable, the crossing onset: 2.10746 / 2.10783 / 2.10793 / 2.10795
-  (second order, extrapolated 2.1080; paper 2.1, tip model 1.99);
-* the unstable branch turns back onto the crossing branch (crossing -> bent going
-  down): 1.51219 / 1.51321 / 1.51346 / 1.51352 (extrapolated 1.5135; paper 1.5);
-* crossing -> bundled: (n = 64 unresolved) 40.337 / 40.402 / 40.412 (paper 42);
-* the unstable branch turns back onto the bundled branch (bundled -> crossing going
-  down): 9.8039 / 9.8246 / 9.8298 / 9.8310 (extrapolated 9.8314; paper 10).
-
-Stable and unstable parts alternate at each fold. Wall time at n = 128: the weakly
-bent branch through its fold 0.4 s, the whole branch to Bu = 60 (160 points) 3 s.
+dense :func:`numpy.linalg.eigvals` up to :data:`DENSE_EIGEN_LIMIT` unknowns,
+otherwise shift-invert :func:`scipy.sparse.linalg.eigs` about zero. A symmetric ring
+is continued with the reduced equation (:class:`~bundling_pde.ring.RingPDE`), so its
+eigenvalues are those of ring-symmetric perturbations only; ``full_spectrum=True``
+takes them from the full :class:`~bundling_pde.model.BundlingPDE` at the expanded
+state instead. The folds of the symmetric pair, their convergence in n and the wall
+times are in the README (section "Steady states, folds and hysteresis", with the
+commands that measure them).
 
 .. autosummary::
    :nosignatures:
@@ -58,6 +46,7 @@ bent branch through its fold 0.4 s, the whole branch to Bu = 60 (160 points) 3 s
    BundlingFamily
    Branch
    Fold
+   ContinuationSettings
    continue_branch
    leading_eigenvalues
    cli_continue
@@ -66,20 +55,20 @@ bent branch through its fold 0.4 s, the whole branch to Bu = 60 (160 points) 3 s
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from typing import Any
 
 import numpy as np
 from scipy import sparse
 from scipy.sparse.linalg import eigs, spsolve
 
-from .diagnostics import classify_regime, min_distance
+from .diagnostics import describe_state
 from .factory import DEFAULT_GRID_POINTS, make_pde
 from .model import BundlingPDE, make_grid
-from .operators import clamped_free_operators
+from .operators import residual_target
 from .ring import RingPDE
 from .scene import Scene
-from .steady import SteadyStateNotFound
+from .steady import SteadyStateNotFound, newton_solve
 
 DENSE_EIGEN_LIMIT = 64
 """int: largest number of unknowns whose spectrum is computed densely"""
@@ -177,8 +166,7 @@ class BundlingFamily:
     def tolerance(self, u: np.ndarray, tol: float) -> float:
         """Residual target: `tol`, raised to the round-off floor of the fourth
         difference (as in :func:`~bundling_pde.steady.newton_steady_state`)."""
-        floor = 16 * np.finfo(float).eps * self.grid_points**4
-        return max(tol, 4 * floor * max(1.0, float(np.abs(u).max())))
+        return residual_target(tol, self.grid_points, float(np.abs(u).max()))
 
     def state(self, u: np.ndarray):
         """The flattened `u` as a state of the PDE solved (``eq1``'s layout)."""
@@ -199,33 +187,15 @@ class BundlingFamily:
         Raises:
             SteadyStateNotFound: if it does not converge
         """
-        u = np.array(u, dtype=float)
-        f = self.residual(u, p)
-        res = float(np.abs(f).max())
-        for it in range(1, max_iter + 1):
-            if res < self.tolerance(u, tol):
-                return u, it - 1
-            delta = spsolve(self.jacobian(u, p), -f)
-            if not np.all(np.isfinite(delta)):
-                raise SteadyStateNotFound(f"singular Jacobian at Bu = {p:g}")
-            lam = 1.0
-            for _ in range(30):
-                u_try = u + lam * delta
-                f_try = self.residual(u_try, p)
-                r_try = float(np.abs(f_try).max())
-                if np.isfinite(r_try) and r_try < res:
-                    break
-                lam /= 2
-            else:
-                raise SteadyStateNotFound(
-                    f"Newton stalled at Bu = {p:g} with residual {res:.3g}"
-                )
-            u, f, res = u_try, f_try, r_try
-        if res < self.tolerance(u, tol):
-            return u, max_iter
-        raise SteadyStateNotFound(
-            f"Newton did not converge at Bu = {p:g} (residual {res:.3g})"
+        u, _, iterations = newton_solve(
+            lambda v: self.residual(v, p),
+            lambda v: self.jacobian(v, p),
+            u,
+            target=self.tolerance(u, tol),
+            max_iter=max_iter,
+            context=f" at Bu = {p:g}",
         )
+        return u, iterations
 
     def _bordered(self, u, p, t):
         m = self.size
@@ -299,8 +269,7 @@ def leading_eigenvalues(jac, k: int = 4) -> np.ndarray:
     Dense up to :data:`DENSE_EIGEN_LIMIT` unknowns; beyond, the ``max(2k, 8)``
     eigenvalues nearest zero by shift-invert Arnoldi (those are the leading ones for
     this stiff, dissipative operator, whose spectrum reaches :math:`-O(n^4)`), sorted
-    by real part. At n = 128 (256 unknowns) shift-invert takes about 1 ms against
-    0.1-0.5 s for the dense spectrum, with the same leading eigenvalues to 1e-7.
+    by real part.
     """
     size = jac.shape[0]
     vals = None
@@ -385,20 +354,18 @@ class Branch:
         return np.array([fam.eq1.bending_energy(fam.state(u)) for u in self.states])
 
     def row(self, i: int) -> dict[str, Any]:
-        """Branch table row `i` (JSON-ready)."""
+        """Branch table row `i` (JSON-ready): ``bu``, ``bundling_numbers``, the keys
+        of :func:`~bundling_pde.diagnostics.describe_state`, ``eigenvalues`` and
+        ``stable``."""
         fam = self.family
-        pos = fam.positions(self.states[i])
-        tips = clamped_free_operators(pos.shape[-1]).tip_value(pos)
+        state = fam.state(self.states[i])
         ev = self.eigenvalues[i]
         return {
             "bu": float(self.bu[i]),
             "bundling_numbers": [float(b) for b in fam.bundling_numbers(self.bu[i])],
-            "bending_energy": [
-                float(e) for e in fam.eq1.bending_energy(fam.state(self.states[i]))
-            ],
-            "tip": [[float(x), float(y)] for x, y in tips],
-            "min_distance": min_distance(pos),
-            "regime": classify_regime(pos),
+            **describe_state(
+                fam.positions(self.states[i]), fam.eq1.bending_energy(state)
+            ),
             "eigenvalues": [[float(v.real), float(v.imag)] for v in ev],
             "stable": bool(ev[0].real < 0),
         }
@@ -416,25 +383,51 @@ def _eigen(fam: BundlingFamily, u, p, k, full_spectrum):
     return leading_eigenvalues(fam.jacobian(u, p), k)
 
 
+@dataclass(frozen=True)
+class ContinuationSettings:
+    """Step control and stopping rules of :func:`continue_branch`.
+
+    Attributes:
+        step, step_min, step_max (float): arclength steps (units of Bu)
+        max_steps (int): largest number of continuation steps
+        max_turn (float): a step is halved when the tangent turns by more than this
+            angle (radians) or the corrector moves farther than `max_turn` times the
+            step from the prediction; this keeps the branch from jumping to another
+        max_folds (int or None): stop after this many folds
+        tol (float): residual target max |f| (raised to the round-off floor)
+        num_eigenvalues (int): leading eigenvalues stored per point
+        full_spectrum (bool): eigenvalues of the full PDE for a reduced ring
+    """
+
+    step: float = 0.05
+    step_min: float = 1e-5
+    step_max: float = 1.0
+    max_steps: int = 2000
+    max_turn: float = 0.3
+    max_folds: int | None = None
+    tol: float = 1e-8
+    num_eigenvalues: int = 4
+    full_spectrum: bool = False
+
+    def __post_init__(self):
+        if not math.isfinite(self.step):
+            raise ValueError(f"step must be finite, got {self.step}")
+        if not 0 < self.step_min <= self.step <= self.step_max:
+            raise ValueError("steps must satisfy 0 < step_min <= step <= step_max")
+
+
+_FAMILY_OPTIONS = ("filament", "grid_points", "reduce")
+
+
 def continue_branch(
     scene: Scene,
     *,
     bu_start: float = 0.05,
     bu_max: float = 60.0,
     bu_min: float | None = None,
-    filament: int | None = None,
-    grid_points: int = DEFAULT_GRID_POINTS,
     state: np.ndarray | None = None,
-    step: float = 0.05,
-    step_min: float = 1e-5,
-    step_max: float = 1.0,
-    max_steps: int = 2000,
-    max_turn: float = 0.3,
-    max_folds: int | None = None,
-    tol: float = 1e-8,
-    num_eigenvalues: int = 4,
-    full_spectrum: bool = False,
-    reduce: bool | None = None,
+    settings: ContinuationSettings | None = None,
+    **options,
 ) -> Branch:
     """Continue steady states from `bu_start` until the parameter leaves
     [`bu_min`, `bu_max`].
@@ -447,93 +440,122 @@ def continue_branch(
         bu_max (float): stop once the parameter exceeds this (the last point is put at
             exactly `bu_max`)
         bu_min (float or None): stop below this (default `bu_start / 2`)
-        filament (int or None): see :class:`BundlingFamily`
-        grid_points (int): number of points along the arclength
         state: flattened starting guess (default straight)
-        step, step_min, step_max (float): arclength steps (units of Bu)
-        max_steps (int): largest number of continuation steps
-        max_turn (float): a step is halved when the tangent turns by more than this
-            angle (radians) or the corrector moves farther than `max_turn` times the
-            step from the prediction; this keeps the branch from jumping to another
-        max_folds (int or None): stop after this many folds
-        tol (float): residual target max |f| (raised to the round-off floor)
-        num_eigenvalues (int): leading eigenvalues stored per point
-        full_spectrum (bool): eigenvalues of the full PDE for a reduced ring
-        reduce (bool or None): see :func:`~bundling_pde.factory.make_pde`
+        settings (:class:`ContinuationSettings`): step control and stopping rules
+        **options: ``filament``, ``grid_points``, ``reduce`` of
+            :class:`BundlingFamily`, or fields of :class:`ContinuationSettings`
+            (e.g. ``max_folds=1``) overriding `settings`
 
     Returns:
         :class:`Branch`
     """
-    for name, value in (("bu_start", bu_start), ("bu_max", bu_max), ("step", step)):
+    for name, value in (("bu_start", bu_start), ("bu_max", bu_max)):
         if not math.isfinite(value):
             raise ValueError(f"{name} must be finite, got {value}")
     if bu_max <= bu_start:
         raise ValueError(f"bu_max must exceed bu_start = {bu_start}, got {bu_max}")
-    if not 0 < step_min <= step <= step_max:
-        raise ValueError("steps must satisfy 0 < step_min <= step <= step_max")
+    family_options = {k: options.pop(k) for k in _FAMILY_OPTIONS if k in options}
+    settings = replace(settings or ContinuationSettings(), **options)
     if bu_min is None:
         bu_min = bu_start / 2 if bu_start > 0 else bu_start - 1.0
-    fam = BundlingFamily(
-        scene, filament=filament, grid_points=grid_points, reduce=reduce
-    )
-    m = fam.size
-    u0 = fam.straight() if state is None else np.asarray(state, float).reshape(-1)
-    u, _ = fam.newton(u0, bu_start, tol=tol)
-    branch = Branch(fam)
+    fam = BundlingFamily(scene, **family_options)
+    return _Continuation(fam, settings, (bu_min, bu_max)).run(bu_start, state)
 
-    def record(z):
-        branch.bu.append(float(z[m]))
-        branch.states.append(z[:m].copy())
-        branch.eigenvalues.append(
-            _eigen(fam, z[:m], z[m], num_eigenvalues, full_spectrum)
+
+class _Continuation:
+    """The predictor-corrector loop of :func:`continue_branch`, step by step."""
+
+    def __init__(self, fam: BundlingFamily, settings: ContinuationSettings, bounds):
+        self.fam = fam
+        self.settings = settings
+        self.bu_min, self.bu_max = bounds
+        self.branch = Branch(fam)
+        self.m = fam.size
+
+    def record(self, z: np.ndarray) -> None:
+        """Add the point `z` = (u, p) and its leading eigenvalues to the branch."""
+        m, cfg = self.m, self.settings
+        self.branch.bu.append(float(z[m]))
+        self.branch.states.append(z[:m].copy())
+        self.branch.eigenvalues.append(
+            _eigen(self.fam, z[:m], z[m], cfg.num_eigenvalues, cfg.full_spectrum)
         )
 
-    z = np.r_[u, bu_start]
-    t = fam.tangent(u, bu_start, np.r_[np.zeros(m), 1.0])
-    record(z)
-    ds = step
-    steps = 0
-    while True:
-        if steps >= max_steps:
-            branch.stop_reason = f"max_steps = {max_steps} reached"
-            break
-        steps += 1
+    def run(self, bu_start: float, state) -> Branch:
+        """Newton at `bu_start`, then steps until a stopping rule ends the branch."""
+        fam, m, cfg = self.fam, self.m, self.settings
+        u0 = fam.straight() if state is None else np.asarray(state, float).reshape(-1)
+        u, _ = fam.newton(u0, bu_start, tol=cfg.tol)
+        z = np.r_[u, bu_start]
+        t = fam.tangent(u, bu_start, np.r_[np.zeros(m), 1.0])
+        self.record(z)
+        ds = cfg.step
+        for _ in range(cfg.max_steps):
+            step = self.step(z, t, ds)
+            if step is None:  # no acceptable point: halve the step
+                ds /= 2
+                if ds < cfg.step_min:
+                    self.branch.stop_reason = f"step below step_min at Bu = {z[m]:.6g}"
+                    return self.branch
+                continue
+            z_new, t_new, iters = step
+            if not self.bu_min <= z_new[m] <= self.bu_max:
+                self.finish(z, z_new)
+                return self.branch
+            self.check_fold(z, t, ds, t_new)
+            z, t = z_new, t_new
+            self.record(z)
+            if cfg.max_folds is not None and len(self.branch.folds) >= cfg.max_folds:
+                self.branch.stop_reason = f"{cfg.max_folds} fold(s) found"
+                return self.branch
+            ds = self.next_step(ds, iters)
+        self.branch.stop_reason = f"max_steps = {cfg.max_steps} reached"
+        return self.branch
+
+    def step(self, z, t, ds):
+        """Predict along `t` by `ds` and correct: (z_new, t_new, iterations), or None
+        when the corrector fails or the step turned too much (a possible jump to
+        another branch)."""
+        fam, m, cfg = self.fam, self.m, self.settings
         try:
-            z_new, iters = fam.correct(z + ds * t, t, tol=tol)
+            z_new, iters = fam.correct(z + ds * t, t, tol=cfg.tol)
             t_new = fam.tangent(z_new[:m], z_new[m], t)
-            if ds > step_min and (
-                fam.dot(t, t_new) < math.cos(max_turn)
-                or fam.norm(z_new - z - ds * t) > max_turn * ds
-            ):  # turned too much or landed far from the prediction: maybe a jump
-                raise SteadyStateNotFound("step too long")
         except SteadyStateNotFound:
-            ds /= 2
-            if ds < step_min:
-                branch.stop_reason = f"step below step_min at Bu = {z[m]:.6g}"
-                break
-            continue
-        if z_new[m] > bu_max or z_new[m] < bu_min:
-            target = bu_max if z_new[m] > bu_max else bu_min
-            frac = (target - z[m]) / (z_new[m] - z[m])
-            try:
-                u_end, _ = fam.newton(z[:m] + frac * (z_new[:m] - z[:m]), target)
-                record(np.r_[u_end, target])
-            except SteadyStateNotFound:
-                pass
-            branch.stop_reason = f"reached Bu = {target:g}"
-            break
-        if np.sign(t_new[m]) != np.sign(t[m]) and t[m] != 0:
-            fold = _refine_fold(fam, z, t, ds, t_new[m], tol=tol)
-            if fold is not None:
-                fold.index = len(branch.bu) - 1
-                branch.folds.append(fold)
-        z, t = z_new, t_new
-        record(z)
-        if max_folds is not None and len(branch.folds) >= max_folds:
-            branch.stop_reason = f"{max_folds} fold(s) found"
-            break
-        ds = min(step_max, ds * (1.5 if iters <= 3 else 1.0 if iters <= 5 else 0.5))
-    return branch
+            return None
+        jumped = (
+            fam.dot(t, t_new) < math.cos(cfg.max_turn)
+            or fam.norm(z_new - z - ds * t) > cfg.max_turn * ds
+        )
+        if ds > cfg.step_min and jumped:
+            return None
+        return z_new, t_new, iters
+
+    def finish(self, z, z_new) -> None:
+        """The step left [bu_min, bu_max]: end with a point exactly on the bound."""
+        fam, m = self.fam, self.m
+        target = self.bu_max if z_new[m] > self.bu_max else self.bu_min
+        frac = (target - z[m]) / (z_new[m] - z[m])
+        try:
+            u_end, _ = fam.newton(z[:m] + frac * (z_new[:m] - z[:m]), target)
+            self.record(np.r_[u_end, target])
+        except SteadyStateNotFound:
+            pass
+        self.branch.stop_reason = f"reached Bu = {target:g}"
+
+    def check_fold(self, z, t, ds, t_new) -> None:
+        """A sign change of the tangent's p-component within the step is a fold."""
+        m = self.m
+        if t[m] == 0 or np.sign(t_new[m]) == np.sign(t[m]):
+            return
+        fold = _refine_fold(self.fam, z, t, ds, t_new[m], tol=self.settings.tol)
+        if fold is not None:
+            fold.index = len(self.branch.bu) - 1
+            self.branch.folds.append(fold)
+
+    def next_step(self, ds: float, iters: int) -> float:
+        """Grow the step after an easy correction, shrink it after a hard one."""
+        factor = 1.5 if iters <= 3 else 1.0 if iters <= 5 else 0.5
+        return min(self.settings.step_max, ds * factor)
 
 
 def _refine_fold(fam, z, t, ds, tp_end, *, tol, max_iter: int = 40):

@@ -9,12 +9,13 @@ by how far the in-plane separation :math:`\boldsymbol\Delta(s) = \mathbf{r}_i -
 \mathbf{r}_j` turns from base to tip (the winding angle :math:`\Phi`):
 
 - **bent** (weakly bent): :math:`|\Phi| < 3\pi/4`; the pair bends towards each other
-  but does not pass around (measured: :math:`0.32\pi` at Bu = 2, the end of the
-  weakly bent branch);
+  but does not pass around;
 - **crossing**: :math:`3\pi/4 \le |\Phi| < 3\pi`; the separation passes through
-  contact once and the filaments swap sides (measured: 1.16 to 1.35 :math:`\pi`);
-- **bundled**: :math:`|\Phi| \ge 3\pi`; helical wrapping after the crossing
-  (measured: 4.5 to 27 :math:`\pi`, depending on the repulsion).
+  contact once and the filaments swap sides;
+- **bundled**: :math:`|\Phi| \ge 3\pi`; helical wrapping after the crossing.
+
+The windings measured in each regime, which place these thresholds, are in the
+README (section "Regimes").
 
 The winding is used rather than a contact distance or length: a crossing held apart
 by a strong repulsion at small Bu sits at 0.1 h0 (ten radii), and a bundle held wide
@@ -26,6 +27,7 @@ is the most advanced over its pairs.
 
    pair_distances
    windings
+   describe_state
    min_distance
    winding_angle
    classify_regime
@@ -36,6 +38,7 @@ from __future__ import annotations
 import numpy as np
 
 from .interactions import pair_indices
+from .operators import clamped_free_operators
 
 REGIMES = ("bent", "crossing", "bundled")
 """tuple: the regimes in the order of increasing Bu"""
@@ -92,3 +95,26 @@ def classify_regime(
         elif wind >= crossing_winding:
             regime = max(regime, 1)
     return REGIMES[regime]
+
+
+def describe_state(positions: np.ndarray, bending_energy) -> dict:
+    """The JSON-ready description of a state shared by every summary.
+
+    Keys: ``tip`` ([x, y] at s = 1 per filament, units of h0), ``bending_energy``
+    (per filament), ``min_distance`` (units of h0), ``regime`` (see
+    :func:`classify_regime`), ``winding`` (turn of each pair's separation from base
+    to tip, units of pi, pairs in the order of :func:`windings`), ``grid_points``.
+
+    Args:
+        positions (:class:`numpy.ndarray`): every filament, shape (N, 2, n)
+        bending_energy: per filament
+    """
+    tips = clamped_free_operators(positions.shape[-1]).tip_value(positions)
+    return {
+        "tip": [[float(x), float(y)] for x, y in tips],
+        "bending_energy": [float(e) for e in bending_energy],
+        "min_distance": min_distance(positions),
+        "regime": classify_regime(positions),
+        "winding": [w / np.pi for w in windings(positions)],
+        "grid_points": int(positions.shape[-1]),
+    }

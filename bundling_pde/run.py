@@ -21,9 +21,8 @@ from typing import Any
 import numpy as np
 
 from . import solver as _solver  # noqa: F401  (registers solver="rosenbrock")
-from .diagnostics import classify_regime, min_distance, winding_angle
+from .diagnostics import describe_state
 from .factory import DEFAULT_GRID_POINTS, make_grid, make_pde
-from .operators import clamped_free_operators
 from .ring import RingPDE
 from .scene import Scene
 from .storage import run_storage
@@ -159,26 +158,9 @@ def steady_state(
 
 
 def summarize(eq, state) -> dict[str, Any]:
-    """JSON-ready summary of a state.
-
-    Keys: ``tip`` ([x, y] at s = 1 per filament, units of h0), ``bending_energy`` (per
-    filament), ``min_distance`` (units of h0), ``regime``, ``winding`` (turn of each
-    pair's separation from base to tip, in units of pi), ``residual`` (max |dr/dt|),
-    ``grid_points``.
+    """JSON-ready summary of a state: the keys of
+    :func:`~bundling_pde.diagnostics.describe_state` and ``residual`` (max |dr/dt|).
     """
-    pos = eq.filament_positions(state)
-    residual = float(np.abs(eq.evolution_rate(state, 0).data).max())
-    tips = clamped_free_operators(pos.shape[-1]).tip_value(pos)  # at s = 1
-    return {
-        "tip": [[float(x), float(y)] for x, y in tips],
-        "bending_energy": [float(e) for e in eq.bending_energy(state)],
-        "min_distance": min_distance(pos),
-        "regime": classify_regime(pos),
-        "winding": [
-            winding_angle(pos, i, j) / np.pi
-            for i in range(len(pos))
-            for j in range(i + 1, len(pos))
-        ],
-        "residual": residual,
-        "grid_points": int(pos.shape[-1]),
-    }
+    out = describe_state(eq.filament_positions(state), eq.bending_energy(state))
+    out["residual"] = float(np.abs(eq.evolution_rate(state, 0).data).max())
+    return out

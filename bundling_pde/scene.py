@@ -78,13 +78,11 @@ class Repulsion:
             = k \, \frac{q V(d)}{d^2} (\mathbf{r}_i - \mathbf{r}_j),
 
     with strength :math:`k`. The paper does not give its prefactor. The default
-    :math:`k = 3000` keeps the filaments apart as the paper reports (never closer
-    than three radii): at n = 128 the Bu = 60 bundle holds d_min = 3.6 radii and
-    the Bu = 30 crossing about 7 radii. The repulsion sets the radius of the bundle,
-    so a weaker one (k = 100) squeezes it to about 1.3 radii, where the bending
-    coefficient :math:`1 - \ln(\epsilon_h d)/\ln\epsilon_a` nearly vanishes and the
-    wrapping (about 13 turns) is no longer resolved on 128 points (measured,
-    README "Repulsion").
+    :math:`k = 3000` is our calibration: it keeps the filaments apart as the paper
+    reports (never closer than three radii). The repulsion sets the radius of the
+    bundle; a weaker one squeezes it towards one radius, where the bending
+    coefficient :math:`1 - \ln(\epsilon_h d)/\ln\epsilon_a` nearly vanishes (the
+    study is in the README, section "Repulsion").
 
     Args:
         q (float): exponent of the potential (the paper: 4; it also tried 6)

@@ -36,14 +36,9 @@ free at :math:`s = 1`; the repulsion is left out, as in the paper (it is below
 is the Jacobian of :class:`~bundling_pde.ring.RingPDE` (second order,
 cell-centred) up to discretisation, which the tests check.
 
-Measured (n = 128 tracking at 85 values in [0.1, 2.2], ansatz operator on 200
-intervals, ``scripts/ansatz_stability.py``): the leading eigenvalue of the ansatz is
-real, rises from -5.9 at Bu = 1 and peaks near Bu = 2.57. With the default
-extrapolation (cubic in Bu fitted on [0.5, 2]) it crosses zero at Bu = 2.43; the
-result hangs on the extrapolation past the fold: quadratic on [1, 2.1] gives 2.41,
-quadratic on [1, 2] or linear fits peak just below zero (-0.2 to -0.9) near 2.6. The
-paper's "slightly above 2.5" sits at that peak. The leading eigenvalue of the true
-numerical steady state (RingPDE Jacobian) reaches zero at the fold, Bu = 2.1078.
+The leading eigenvalue of the ansatz against Bu, its dependence on how the ansatz
+is extrapolated past the fold, and the comparison with the paper's "slightly above
+2.5" are measured by ``scripts/ansatz_stability.py`` and reported in the README.
 
 .. autosummary::
    :nosignatures:

@@ -13,18 +13,98 @@ the residual decreases (a simple backtracking line search).
 .. autosummary::
    :nosignatures:
 
+   newton_solve
    newton_steady_state
    SteadyStateNotFound
 """
 
 from __future__ import annotations
 
+from collections.abc import Callable
+
 import numpy as np
+from scipy import sparse
 from scipy.sparse.linalg import spsolve
+
+from .operators import residual_target
 
 
 class SteadyStateNotFound(RuntimeError):
     """Newton's method did not converge."""
+
+
+def newton_solve(
+    residual: Callable[[np.ndarray], np.ndarray],
+    jacobian: Callable[[np.ndarray], sparse.spmatrix],
+    y0: np.ndarray,
+    *,
+    target: float,
+    xtol: float | None = None,
+    max_iter: int = 50,
+    max_halvings: int = 30,
+    context: str = "",
+) -> tuple[np.ndarray, float, int]:
+    r"""Newton's method with backtracking on :math:`f(\mathbf y) = 0`.
+
+    Each iteration solves :math:`J \delta = -f` and halves the step until the
+    residual :math:`\max|f|` decreases.
+
+    Args:
+        residual: :math:`f` of a flat array
+        jacobian: sparse :math:`J = \partial f/\partial \mathbf y` of a flat array
+        y0: the starting point (not modified)
+        target (float): residual accepted as converged
+        xtol (float or None): `None` stops as soon as the residual is below `target`;
+            a number iterates on until the update is below `xtol` times the size of
+            the state (then the residual must be below `target`)
+        max_iter (int): iterations before giving up
+        max_halvings (int): backtracking halvings per iteration
+        context (str): appended to error messages (e.g. " at Bu = 2")
+
+    Returns:
+        (y, residual, iterations)
+
+    Raises:
+        SteadyStateNotFound: if it does not converge; the message says how far it got
+    """
+    y = np.array(y0, dtype=float)
+    f = residual(y)
+    res = float(np.abs(f).max())
+    for it in range(1, max_iter + 1):
+        if xtol is None and res < target:
+            return y, res, it - 1
+        delta = spsolve(sparse.csc_matrix(jacobian(y)), -f)
+        if not np.all(np.isfinite(delta)):
+            raise SteadyStateNotFound(f"singular Jacobian at iteration {it}{context}")
+        if xtol is not None and np.abs(delta).max() < xtol * max(1.0, np.abs(y).max()):
+            break  # converged: the Newton update is at round-off
+        lam = 1.0
+        for _ in range(max_halvings):
+            y_try = y + lam * delta
+            f_try = residual(y_try)
+            res_try = float(np.abs(f_try).max())
+            if np.isfinite(res_try) and res_try < res:
+                break
+            lam /= 2
+        else:
+            if res < target:
+                break  # at the round-off floor of the residual
+            raise SteadyStateNotFound(
+                f"no decrease of the residual ({res:.3g}) at iteration {it}{context}"
+            )
+        y, f, res = y_try, f_try, res_try
+    else:
+        if xtol is not None or res >= target:
+            raise SteadyStateNotFound(
+                f"residual {res:.3g} after {max_iter} iterations (target "
+                f"{target:.3g}){context}"
+            )
+        return y, res, max_iter
+    if res > target:
+        raise SteadyStateNotFound(
+            f"converged to a residual {res:.3g} above {target:.3g}{context}"
+        )
+    return y, res, it
 
 
 def newton_steady_state(
@@ -39,10 +119,10 @@ def newton_steady_state(
     r"""Solve ``eq``'s steady equation starting from `state` (not modified).
 
     Args:
-        eq: a PDE with ``evolution_rate`` and ``jacobian`` (BundlingPDE, RingPDE)
+        eq (:class:`~bundling_pde.base.FilamentPDE`): the PDE
         state: the starting state
         tol (float): largest residual max |f| accepted; raised to four times the
-            round-off floor :math:`16\epsilon_{\rm mach} n^4 |r|` of the grid
+            round-off floor of the grid (:func:`~bundling_pde.operators.residual_target`)
         xtol (float): converged once the Newton update is below `xtol` times the
             size of the state
         max_iter (int): Newton iterations before giving up
@@ -55,45 +135,16 @@ def newton_steady_state(
         SteadyStateNotFound: if it does not converge; the message says how far it got
     """
     shape = state.data.shape
-    y = np.array(state.data, dtype=float).reshape(-1)
-    n = shape[-1]
-    floor = 16 * np.finfo(float).eps * n**4 * max(1.0, np.abs(y).max())
-    target = max(tol, 4 * floor)
-
-    def residual(v):
-        return eq.rate_array(v.reshape(shape), 0.0).reshape(-1)
-
-    f = residual(y)
-    res = float(np.abs(f).max())
-    for it in range(1, max_iter + 1):
-        delta = spsolve(eq.jacobian(y.reshape(shape)).tocsc(), -f)
-        if not np.all(np.isfinite(delta)):
-            raise SteadyStateNotFound(f"singular Jacobian at iteration {it}")
-        if np.abs(delta).max() < xtol * max(1.0, np.abs(y).max()):
-            break  # converged: the Newton update is at round-off
-        lam = 1.0
-        for _ in range(max_halvings):
-            y_try = y + lam * delta
-            f_try = residual(y_try)
-            res_try = float(np.abs(f_try).max())
-            if np.isfinite(res_try) and res_try < res:
-                break
-            lam /= 2
-        else:
-            if res < target:
-                break  # at the round-off floor of the residual
-            raise SteadyStateNotFound(
-                f"no decrease of the residual ({res:.3g}) at iteration {it}"
-            )
-        y, f, res = y_try, f_try, res_try
-    else:
-        raise SteadyStateNotFound(
-            f"residual {res:.3g} after {max_iter} iterations (target {target:.3g})"
-        )
-    if res > target:
-        raise SteadyStateNotFound(
-            f"converged to a residual {res:.3g} above {target:.3g}"
-        )
+    y0 = np.asarray(state.data, dtype=float).reshape(-1)
+    y, res, iterations = newton_solve(
+        lambda v: eq.rate_array(v.reshape(shape), 0.0).reshape(-1),
+        lambda v: eq.jacobian(v.reshape(shape)),
+        y0,
+        target=residual_target(tol, shape[-1], float(np.abs(y0).max())),
+        xtol=xtol,
+        max_iter=max_iter,
+        max_halvings=max_halvings,
+    )
     out = state.copy()
     out.data[:] = y.reshape(shape)
-    return out, {"iterations": it, "residual": res}
+    return out, {"iterations": iterations, "residual": res}

@@ -14,15 +14,10 @@ the transition, for the smallest Bu at which the state leaves its regime; for th
 weakly bent branch of the symmetric pair this is the fold found by
 :mod:`bundling_pde.continuation`.
 
-Measured at n = 128, default repulsion (``benchmarks/bench_hysteresis.py``,
-``scripts/hysteresis.py``): 61 values of Bu from 0.5 to 60 (:func:`default_bu_values`)
-up and down, 4.4 s per direction alone, 9 s for both in parallel on the two shared
-cores. Going up, energy jumps between 2.0 and 2.125 (bent -> crossing) and between
-40.05 and 41.475 (crossing -> bundled); coming down between 10.125 and 8.7
-(bundled -> crossing) and between 1.625 and 1.5 (crossing -> bent); paper: 2.1, 42,
-10, 1.5; continuation folds 2.1078, 40.34, 9.825, 1.513. The bisection in time
-stepping brackets the crossing onset in [2.10781, 2.10859] (9 runs, 0.8 s with
-``python benchmarks/bench_timings.py``), the continuation fold being 2.10783.
+The hysteresis loops this gives, the bisection bracket and their wall times are in
+the README (section "Hysteresis"), with the commands that measure them
+(``scripts/hysteresis.py``, ``benchmarks/bench_hysteresis.py``,
+``benchmarks/bench_timings.py``).
 
 .. autosummary::
    :nosignatures:
@@ -49,7 +44,7 @@ import numpy as np
 
 from .diagnostics import classify_regime, min_distance
 from .factory import DEFAULT_GRID_POINTS, make_pde
-from .run import solve_scene
+from .run import steady_state
 from .scene import Scene
 from .solver import SolverInstability
 
@@ -163,20 +158,6 @@ class Sweep:
         }
 
 
-def _relax(scene, state, *, grid_points, t_max, tol, rtol):
-    """Time step `scene` from `state` (None: straight) to a steady state."""
-    run = solve_scene(
-        scene,
-        t_max,
-        grid_points=grid_points,
-        state=state,
-        steady_tol=tol,
-        interval=0.25,
-        rtol=rtol,
-    )
-    return run
-
-
 def sweep(
     scene: Scene,
     bu_values: Sequence[float],
@@ -224,8 +205,8 @@ def sweep(
         values = tqdm(bu_values, desc="sweep", unit="Bu")
     for bu in values:
         sc = scene.with_bundling_number(bu)
-        run = _relax(
-            sc, current, grid_points=grid_points, t_max=t_max, tol=tol, rtol=rtol
+        run = steady_state(
+            sc, grid_points=grid_points, state=current, t_max=t_max, tol=tol, rtol=rtol
         )
         current = run.state
         pos = run.positions
@@ -379,13 +360,13 @@ def critical_bundling_number(
     if not bu_tol > 0:
         raise ValueError(f"bu_tol must be positive, got {bu_tol}")
     opts = dict(grid_points=grid_points, t_max=t_max, tol=tol, rtol=rtol)
-    base = _relax(scene.with_bundling_number(bu_low), None, **opts)
+    base = steady_state(scene.with_bundling_number(bu_low), **opts)
     regime0 = classify_regime(base.positions)
     runs = 0
 
     def regime_at(bu):
         try:
-            run = _relax(scene.with_bundling_number(bu), base.state, **opts)
+            run = steady_state(scene.with_bundling_number(bu), state=base.state, **opts)
         except SolverInstability:
             return "unstable"
         return classify_regime(run.positions)

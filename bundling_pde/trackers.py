@@ -19,6 +19,7 @@ import numpy as np
 from pde.trackers.base import FinishedSimulation, TrackerBase
 
 from .diagnostics import min_distance
+from .operators import residual_target
 
 
 class BendingEnergyTracker(TrackerBase):
@@ -120,10 +121,8 @@ class SteadyStateTracker(TrackerBase):
 
     def initialize(self, field, info=None) -> float:
         """Raise `tol` above the round-off floor of this grid."""
-        n = field.grid.shape[0]
-        scale = max(1.0, float(np.abs(field.data).max()))
-        floor = 16 * np.finfo(float).eps * scale * n**4
-        self.tol = max(self.tol, 4 * floor)
+        scale = float(np.abs(field.data).max())
+        self.tol = residual_target(self.tol, field.grid.shape[0], scale)
         return super().initialize(field, info)
 
     def handle(self, field, t: float) -> None:
