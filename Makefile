@@ -17,7 +17,7 @@ demo: $(STAMP)
 
 test: $(STAMP)
 	$(BIN)/ruff check bundling_pde tests scripts benchmarks
-	$(BIN)/python -m pytest -q
+	$(BIN)/python -m pytest -q --runslow
 
 bench: $(STAMP)
 	$(BIN)/python benchmarks/bench_solvers.py

@@ -1,4 +1,4 @@
-r"""py-pde trackers for bundling runs: bending energy, distance and steady state.
+r"""py-pde trackers for bundling runs: bending energy, distance, winding, steady state.
 
 Each tracker takes the PDE (a :class:`~bundling_pde.model.BundlingPDE` or
 :class:`~bundling_pde.ring.RingPDE`) so it can read the positions of every
@@ -10,82 +10,134 @@ simulation time by default, so runs are reproducible.
 
    BendingEnergyTracker
    DistanceTracker
+   WindingTracker
    SteadyStateTracker
 """
 
 from __future__ import annotations
 
 import numpy as np
+from pde.trackers import DataTracker
 from pde.trackers.base import FinishedSimulation, TrackerBase
 
-from .diagnostics import min_distance
+from .diagnostics import min_distance, winding_angle
+from .interactions import pair_indices
 from .operators import residual_target
 
 
-class BendingEnergyTracker(TrackerBase):
+class BendingEnergyTracker(DataTracker):
     r"""Record the bending energy :math:`\bar E_b = \int_0^1 (x_{ss}^2 + y_{ss}^2)ds`
     of every filament.
 
-    Attributes:
-        times (list of float): the recorded times
-        energies (list of :class:`numpy.ndarray`): the energy of each filament
+    A py-pde :class:`~pde.trackers.DataTracker`: ``times``, ``data`` (one array of
+    the N energies per time), ``dataframe`` and ``filename=`` work as there.
     """
 
     name = "bending_energy"
 
-    def __init__(self, eq, interrupts=0.1):
+    def __init__(self, eq, interrupts=0.1, *, filename: str | None = None):
         """
         Args:
             eq: the PDE being solved
             interrupts: when to record (py-pde interrupt data; a number is a
                 simulation-time interval)
+            filename (str, optional): write the data there at the end (see
+                :class:`~pde.trackers.DataTracker`)
         """
-        super().__init__(interrupts=interrupts)
         self.eq = eq
-        self.times: list[float] = []
-        self.energies: list[np.ndarray] = []
+        super().__init__(self._measure, interrupts=interrupts, filename=filename)
 
-    def handle(self, field, t: float) -> None:
-        """Record the energies of the state `field` at time `t`."""
-        self.times.append(float(t))
-        self.energies.append(np.asarray(self.eq.bending_energy(field)))
+    def _measure(self, field) -> np.ndarray:
+        return np.asarray(self.eq.bending_energy(field))
 
     @property
-    def data(self) -> np.ndarray:
+    def energies(self) -> np.ndarray:
         """:class:`numpy.ndarray`: energies, shape (times, filaments)"""
-        return np.array(self.energies)
+        return np.array(self.data)
 
 
-class DistanceTracker(TrackerBase):
+class DistanceTracker(DataTracker):
     """Record the minimum in-plane distance between any two filaments (units of h0).
 
-    Attributes:
-        times (list of float): the recorded times
-        distances (list of float): the minimum distance at each time
+    A py-pde :class:`~pde.trackers.DataTracker` (``times``, ``data``, ``dataframe``).
     """
 
     name = "min_distance"
 
-    def __init__(self, eq, interrupts=0.1):
+    def __init__(self, eq, interrupts=0.1, *, filename: str | None = None):
         """
         Args:
             eq: the PDE being solved
             interrupts: when to record (a number is a simulation-time interval)
+            filename (str, optional): write the data there at the end
         """
-        super().__init__(interrupts=interrupts)
         self.eq = eq
-        self.times: list[float] = []
-        self.distances: list[float] = []
+        super().__init__(self._measure, interrupts=interrupts, filename=filename)
 
-    def handle(self, field, t: float) -> None:
-        """Record the minimum distance of the state `field` at time `t`."""
-        self.times.append(float(t))
-        self.distances.append(min_distance(self.eq.filament_positions(field)))
+    def _measure(self, field) -> float:
+        return min_distance(self.eq.filament_positions(field))
+
+    @property
+    def distances(self) -> list[float]:
+        """list of float: the minimum distance at each recorded time"""
+        return self.data
 
     @property
     def minimum(self) -> float:
         """float: the smallest distance over the run"""
-        return float(min(self.distances, default=np.inf))
+        return float(min(self.data, default=np.inf))
+
+
+class WindingTracker(DataTracker):
+    r"""Record the winding angle (units of :math:`\pi`, absolute value) of chosen
+    pairs of filaments, and when each first crosses a level.
+
+    A py-pde :class:`~pde.trackers.DataTracker`: ``data`` holds one array of the
+    pairs' windings per time.
+    """
+
+    name = "winding"
+
+    def __init__(
+        self,
+        eq,
+        interrupts=0.005,
+        *,
+        pairs=None,
+        filename: str | None = None,
+    ):
+        """
+        Args:
+            eq: the PDE being solved
+            interrupts: when to record (a number is a simulation-time interval)
+            pairs (list of (int, int), optional): the pairs (0-based); default
+                every pair i < j
+            filename (str, optional): write the data there at the end
+        """
+        self.eq = eq
+        self.pairs = [tuple(map(int, p)) for p in pairs] if pairs is not None else None
+        super().__init__(self._measure, interrupts=interrupts, filename=filename)
+
+    def _measure(self, field) -> np.ndarray:
+        pos = self.eq.filament_positions(field)
+        pairs = self.pairs
+        if pairs is None:
+            pairs = list(zip(*pair_indices(len(pos)), strict=True))
+        return np.array([abs(winding_angle(pos, i, j)) / np.pi for i, j in pairs])
+
+    @property
+    def windings(self) -> np.ndarray:
+        """:class:`numpy.ndarray`: windings / pi, shape (times, pairs)"""
+        return np.array(self.data)
+
+    def first_time(self, level: float, pair: int = 0) -> float | None:
+        """First recorded time at which pair number `pair` (index into `pairs`)
+        reaches `level` (units of pi), or None."""
+        w = self.windings
+        if not len(w):
+            return None
+        hit = np.nonzero(w[:, pair] >= level)[0]
+        return float(self.times[hit[0]]) if len(hit) else None
 
 
 class SteadyStateTracker(TrackerBase):

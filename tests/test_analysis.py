@@ -47,11 +47,22 @@ def _fd_derivatives(func, s: np.ndarray, h: float = 1e-2):
     return d1, d2, d3, d4
 
 
-def test_small_bu_coefficient():
-    """c = 1 / (1 - ln eps_h / ln eps_a) = 3/2 for the paper's values."""
-    assert small_bu_coefficient() == pytest.approx(1.5, rel=1e-14)
-    assert small_bu_coefficient() == pytest.approx(1 / log_factor(1.0), rel=1e-14)
-    assert small_bu_coefficient(eps_a=1e-2, eps_h=0.1) == pytest.approx(2.0)
+@pytest.mark.parametrize("eps_a, eps_h", [(1e-3, 0.1), (1e-2, 0.1), (1e-4, 0.3)])
+def test_small_bu_coefficient_is_the_pde_tip_slope(eps_a, eps_h):
+    """The O(Bu) tip of the steady PDE is x(1) = c Bu / 8 with the coefficient c of
+    the small-Bu problem (3/2 for the paper's values): Newton on the reduced pair."""
+    from bundling_pde.ring import RingPDE
+    from bundling_pde.scene import Scene
+    from bundling_pde.steady import newton_steady_state
+
+    bu = 1e-3
+    eq = RingPDE(Scene.two_filaments(bu, eps_a=eps_a, eps_h=eps_h, repulsion=None))
+    state, _ = newton_steady_state(eq, eq.get_initial_state(64))
+    tip_x = eq.filament_positions(state)[0, 0, -1]  # last cell centre, s = 1 - h/2
+    c = small_bu_coefficient(eps_a=eps_a, eps_h=eps_h)
+    s_last = 1 - 0.5 / 64
+    expected = bu * c / 24 * (s_last**4 - 4 * s_last**3 + 6 * s_last**2)
+    assert tip_x == pytest.approx(expected, rel=2e-3)
 
 
 @pytest.mark.parametrize("eps_a, eps_h", EPS_VALUES)

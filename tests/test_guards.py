@@ -66,7 +66,11 @@ def test_fast_rotation_close_by_is_not_a_crossing():
     old[1] = 3 * RADIUS
     new = 3 * RADIUS * np.array([[-np.sin(angle)], [np.cos(angle)]]) * np.ones(16)
     hook, data = eq.make_post_step_hook(pair_state(eq, 16, old), "numpy")
-    hook(pair_state(eq, 16, new).data, 0.1, data)  # no error
+    new_state = pair_state(eq, 16, new)
+    _, recorded = hook(new_state.data, 0.1, data)  # no error, and the new state
+    expected = guards.separations(eq.filament_positions(new_state))
+    np.testing.assert_allclose(recorded, expected)  # is what the next step checks
+    np.testing.assert_allclose(np.hypot(*recorded[0]), 3 * RADIUS)  # turned, not closer
 
 
 def test_non_finite_state_names_field_and_arclength():

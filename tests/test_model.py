@@ -140,3 +140,52 @@ def test_reduced_ring_solve_equals_full_solve(num):
     assert isinstance(red.eq, RingPDE) and isinstance(full.eq, BundlingPDE)
     assert np.abs(red.positions[0] - scene.bases[0][:, None]).max() > 0.1  # it moved
     np.testing.assert_allclose(red.positions, full.positions, atol=1e-6)
+
+
+def test_time_dependence_reaches_every_path(rng):
+    """A protocol's Bu(t) is seen by the numpy rate, the compiled rate and the
+    Jacobian alike: in the tumble the rotlet of the reversed filament flips."""
+    from bundling_pde.protocols import ProtocolPDE, RotationProtocol
+
+    prot = RotationProtocol.run_and_tumble(
+        [30, 20, -10], reversed_filaments=[0], run_time=0.5, tumble_time=0.2, cycles=1
+    )
+    eq = ProtocolPDE(ASYMMETRIC, prot)
+    assert eq.explicit_time_dependence
+    state = perturbed(eq, 24, rng)
+    compiled = eq.make_pde_rhs(state, backend="numba")
+    steady_eq = BundlingPDE(ASYMMETRIC.with_bundling_number([-30, 20, -10]))
+    for t in (0.1, 0.6):
+        ref = eq.rate_array(state.data, t)
+        np.testing.assert_allclose(compiled(state.data, t), ref, rtol=1e-12, atol=1e-9)
+    # in the tumble the protocol PDE is the scene with filament 1 reversed
+    np.testing.assert_allclose(
+        eq.rate_array(state.data, 0.6), steady_eq.rate_array(state.data, 0)
+    )
+    np.testing.assert_allclose(
+        eq.jacobian(state.data, 0.6).toarray(),
+        steady_eq.jacobian(state.data, 0).toarray(),
+    )
+    assert not np.allclose(
+        eq.rate_array(state.data, 0.1), steady_eq.rate_array(state.data, 0)
+    )
+
+
+def test_a_subclass_cannot_override_the_bundling_numbers():
+    with pytest.raises(TypeError, match="protocol="):
+
+        class Wrong(BundlingPDE):  # noqa: F841
+            def bundling_numbers(self, t):
+                return np.zeros(3)
+
+
+def test_moved_module_names_still_import():
+    import bundling_pde.ring as ring
+
+    with pytest.warns(DeprecationWarning, match="bundling_pde.ring"):
+        import importlib
+        import sys
+
+        sys.modules.pop("bundling_pde.reduced", None)
+        old = importlib.import_module("bundling_pde.reduced")
+    assert old is ring and old.RingPDE is RingPDE

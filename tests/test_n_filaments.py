@@ -4,12 +4,12 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
-from pde import CallbackTracker
 
 from bundling_pde.diagnostics import pair_distances, winding_angle
 from bundling_pde.protocols import ProtocolPDE, RotationProtocol
 from bundling_pde.run import make_pde, solve_scene
 from bundling_pde.scene import Scene
+from bundling_pde.trackers import WindingTracker
 
 
 def test_protocol_is_piecewise_constant_and_validated():
@@ -32,12 +32,8 @@ def test_protocol_is_piecewise_constant_and_validated():
 
 
 def winding_record(eq, scene, t_end, pairs, n=48, state=None):
-    rec = []
-
-    def record(s, t):
-        pos = eq.filament_positions(s)
-        rec.append([t] + [abs(winding_angle(pos, i, j)) / np.pi for i, j in pairs])
-
+    """Rows (t, |winding| / pi of each pair) every 0.005 of a run (WindingTracker)."""
+    tracker = WindingTracker(eq, 0.005, pairs=pairs)
     solve_scene(
         scene,
         t_end,
@@ -45,9 +41,9 @@ def winding_record(eq, scene, t_end, pairs, n=48, state=None):
         eq=eq,
         state=state,
         interval=0.01,
-        trackers=[CallbackTracker(record, 0.005)],
+        trackers=[tracker],
     )
-    return np.array(rec)
+    return np.c_[tracker.times, tracker.windings]
 
 
 def test_run_and_tumble_bundles_and_unbundles_repeatedly():
