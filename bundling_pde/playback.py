@@ -265,7 +265,6 @@ def write_movie(
         :class:`~pathlib.Path`: the file written (``.mp4`` or ``.gif``)
     """
     import matplotlib
-    from matplotlib import animation
 
     if not (isinstance(fps, int | np.integer) and fps >= 1):
         raise ValueError(f"fps must be an integer >= 1, got {fps}")
@@ -276,7 +275,25 @@ def write_movie(
     if opened:
         stored.storage.close()  # positions are in memory
     frames = _frame_indices(stored, max_frames, spacing)
-    path = Path(path)
+    path, writer, ffmpeg = _movie_writer(Path(path), fps)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    fig, draw = _movie_figure(stored, frames[0])
+    rc = {"animation.ffmpeg_path": ffmpeg} if ffmpeg else {}
+    try:  # the writer directly: FuncAnimation.save would draw every frame twice
+        with matplotlib.rc_context(rc), writer.saving(fig, path, dpi):
+            for i in frames:
+                draw(i)
+                writer.grab_frame()
+    finally:
+        plt.close(fig)
+    return path
+
+
+def _movie_writer(path: Path, fps: int):
+    """(path, writer, ffmpeg): an mp4 writer through the ffmpeg of imageio-ffmpeg,
+    or a GIF writer (path suffix ``.gif``) without it."""
+    from matplotlib import animation
+
     try:
         import imageio_ffmpeg
 
@@ -284,21 +301,22 @@ def write_movie(
     except (ImportError, RuntimeError):
         ffmpeg = None
     if ffmpeg is None:
-        path = path.with_suffix(".gif")
-        writer = animation.PillowWriter(fps=fps)
-    else:
-        path = path.with_suffix(".mp4")
-        writer = animation.FFMpegWriter(
-            fps=fps, codec="libx264", extra_args=["-pix_fmt", "yuv420p"]
-        )
-    path.parent.mkdir(parents=True, exist_ok=True)
+        return path.with_suffix(".gif"), animation.PillowWriter(fps=fps), None
+    writer = animation.FFMpegWriter(
+        fps=fps, codec="libx264", extra_args=["-pix_fmt", "yuv420p"]
+    )
+    return path.with_suffix(".mp4"), writer, ffmpeg
 
+
+def _movie_figure(stored: StoredRun, first_index: int):
+    """The movie's figure (3D view and view from above) at stored state
+    `first_index`, and ``draw(i)`` moving it to stored state i."""
     xlim, ylim = _limits(stored.positions)
     s = stored.arclength
     fig = plt.figure(figsize=(8, 4))
     ax3d = fig.add_axes((0.0, 0.02, 0.55, 0.92), projection="3d")
     ax2d = fig.add_axes((0.64, 0.14, 0.33, 0.74))
-    first = stored.positions[frames[0]]
+    first = stored.positions[first_index]
     plot_shapes_3d(first, ax3d)
     ax3d.set(xlim=xlim, ylim=ylim)
     ax3d.set_box_aspect(None, zoom=0.9)
@@ -319,15 +337,7 @@ def write_movie(
             tips[k].set_data([x[-1]], [y[-1]])
         ax3d.set_title(f"t = {stored.times[i]:.3g} T_b", fontsize=9)
 
-    rc = {"animation.ffmpeg_path": ffmpeg} if ffmpeg else {}
-    try:  # the writer directly: FuncAnimation.save would draw every frame twice
-        with matplotlib.rc_context(rc), writer.saving(fig, path, dpi):
-            for i in frames:
-                draw(i)
-                writer.grab_frame()
-    finally:
-        plt.close(fig)
-    return path
+    return fig, draw
 
 
 def default_out_dir(run_file: str | Path) -> Path:
@@ -369,52 +379,59 @@ def play(
     stored = open_run(run_file)
     source = Path(stored.storage.filename)
     out_dir = Path(out_dir) if out_dir is not None else default_out_dir(source)
-    files = {}
-
-    fig, shown = plot_snapshots(stored, times=times)
-    files["snapshots"] = save_figure(fig, out_dir / "snapshots.png")
-
-    energy = stored.bending_energy
-    fig, ax = plt.subplots(figsize=(5, 3.5))
-    plot_bending_energy(stored.times, energy, ax)
-    ax.legend(fontsize=7)
-    files["bending_energy"] = save_figure(fig, out_dir / "bending_energy.png")
-
-    num = stored.positions.shape[1]
-    if num >= 2:
-        fig, ax = plt.subplots(figsize=(6, 3.5))
-        plot_kymograph(stored, ax, pair=pair)
-        files["kymograph"] = save_figure(fig, out_dir / "kymograph.png")
-
-    result: dict[str, Any] = {}
-    if movie:
-        start = time.perf_counter()
-        files["movie"] = write_movie(
-            stored, out_dir / "movie.mp4", max_frames=max_frames
-        )
-        result["movie_seconds"] = round(time.perf_counter() - start, 3)
-        result["movie_frames"] = len(_frame_indices(stored, max_frames))
-
-    final = stored.positions[-1]
+    files, shown = _draw_pictures(stored, out_dir, times=times, pair=pair)
     result = {
         "run_file": str(source),
         "out": str(out_dir),
-        "files": {k: str(v) for k, v in files.items()},
+        "files": files,
+        **_stored_summary(stored),
+        "snapshot_times": [float(t) for t in shown],
+    }
+    if movie:
+        start = time.perf_counter()
+        files["movie"] = str(
+            write_movie(stored, out_dir / "movie.mp4", max_frames=max_frames)
+        )
+        result["movie_seconds"] = round(time.perf_counter() - start, 3)
+        result["movie_frames"] = len(_frame_indices(stored, max_frames))
+    if opened:
+        stored.storage.close()
+    return result
+
+
+def _draw_pictures(stored: StoredRun, out_dir: Path, *, times, pair):
+    """Write snapshots, E_b(t) and (two or more filaments) the kymograph; return
+    the files written and the snapshot times."""
+    files = {}
+    fig, shown = plot_snapshots(stored, times=times)
+    files["snapshots"] = str(save_figure(fig, out_dir / "snapshots.png"))
+    fig, ax = plt.subplots(figsize=(5, 3.5))
+    plot_bending_energy(stored.times, stored.bending_energy, ax)
+    ax.legend(fontsize=7)
+    files["bending_energy"] = str(save_figure(fig, out_dir / "bending_energy.png"))
+    if stored.positions.shape[1] >= 2:
+        fig, ax = plt.subplots(figsize=(6, 3.5))
+        plot_kymograph(stored, ax, pair=pair)
+        files["kymograph"] = str(save_figure(fig, out_dir / "kymograph.png"))
+    return files, shown
+
+
+def _stored_summary(stored: StoredRun) -> dict[str, Any]:
+    """The stored times and the final state of a stored run, JSON-ready."""
+    final = stored.positions[-1]
+    num = final.shape[0]
+    return {
         "times": {
             "first": float(stored.times[0]),
             "last": float(stored.times[-1]),
             "stored": len(stored.times),
         },
-        "snapshot_times": [float(t) for t in shown],
         "num_filaments": int(num),
         "grid_points": int(final.shape[-1]),
-        "bending_energy_final": [float(e) for e in energy[-1]],
+        "bending_energy_final": [float(e) for e in stored.bending_energy[-1]],
         "min_distance_final": min_distance(final) if num >= 2 else None,
         "regime_final": classify_regime(final),
-    } | result
-    if opened:
-        stored.storage.close()
-    return result
+    }
 
 
 def cli_play(args) -> dict[str, Any]:
