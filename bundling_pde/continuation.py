@@ -54,6 +54,7 @@ commands that measure them).
 
 from __future__ import annotations
 
+import logging
 import math
 from dataclasses import dataclass, field, replace
 from typing import Any
@@ -69,6 +70,8 @@ from .operators import residual_target
 from .ring import RingPDE
 from .scene import Scene
 from .steady import SteadyStateNotFound, newton_solve
+
+_logger = logging.getLogger(__name__)
 
 DENSE_EIGEN_LIMIT = 64
 """int: largest number of unknowns whose spectrum is computed densely"""
@@ -486,6 +489,7 @@ class _Continuation:
         fam, m, cfg = self.fam, self.m, self.settings
         u0 = fam.straight() if state is None else np.asarray(state, float).reshape(-1)
         u, _ = fam.newton(u0, bu_start, tol=cfg.tol)
+        _logger.info("continuing from Bu = %g on %d unknowns", bu_start, m)
         z = np.r_[u, bu_start]
         t = fam.tangent(u, bu_start, np.r_[np.zeros(m), 1.0])
         self.record(z)
@@ -551,6 +555,7 @@ class _Continuation:
         if fold is not None:
             fold.index = len(self.branch.bu) - 1
             self.branch.folds.append(fold)
+            _logger.info("fold at Bu = %.6g", fold.bu)
 
     def next_step(self, ds: float, iters: int) -> float:
         """Grow the step after an easy correction, shrink it after a hard one."""

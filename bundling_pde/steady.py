@@ -20,6 +20,7 @@ the residual decreases (a simple backtracking line search).
 
 from __future__ import annotations
 
+import logging
 from collections.abc import Callable
 
 import numpy as np
@@ -27,6 +28,8 @@ from scipy import sparse
 from scipy.sparse.linalg import spsolve
 
 from .operators import residual_target
+
+_logger = logging.getLogger(__name__)
 
 
 class SteadyStateNotFound(RuntimeError):
@@ -144,6 +147,9 @@ def newton_steady_state(
         xtol=xtol,
         max_iter=max_iter,
         max_halvings=max_halvings,
+    )
+    _logger.info(
+        "steady state after %d Newton iterations, residual %.3g", iterations, res
     )
     out = state.copy()
     out.data[:] = y.reshape(shape)

@@ -32,6 +32,7 @@ the README (section "Hysteresis"), with the commands that measure them
 
 from __future__ import annotations
 
+import logging
 import math
 import os
 import time
@@ -47,6 +48,8 @@ from .factory import DEFAULT_GRID_POINTS, make_pde
 from .run import steady_state
 from .scene import Scene
 from .solver import SolverInstability
+
+_logger = logging.getLogger(__name__)
 
 
 @dataclass
@@ -209,6 +212,7 @@ def sweep(
             sc, grid_points=grid_points, state=current, t_max=t_max, tol=tol, rtol=rtol
         )
         current = run.state
+        _logger.info("Bu = %g: steady %s at t = %.3g", bu, run.steady.reached, run.t)
         pos = run.positions
         energies.append(np.asarray(run.eq.bending_energy(current)))
         dists.append(min_distance(pos))
