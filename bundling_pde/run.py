@@ -13,27 +13,119 @@ bending coupling) are skipped inside the PDE.
    solve_scene
    steady_state
    summarize
+   check_grid_points
+   estimate_memory
 """
 
 from __future__ import annotations
 
+import contextlib
+import logging
 import math
+import os
 from dataclasses import dataclass, field
+from pathlib import Path
 from typing import Any
 
 import numpy as np
 
 from . import solver as _solver  # noqa: F401  (registers solver="rosenbrock")
 from .diagnostics import classify_regime, min_distance, winding_angle
+from .interrupt import StepMonitor, StopTracker
 from .model import BundlingPDE, make_grid
 from .operators import clamped_free_operators
 from .reduced import RingPDE
 from .scene import Scene
-from .storage import run_storage
+from .storage import RunWriter
 from .trackers import BendingEnergyTracker, DistanceTracker, SteadyStateTracker
+
+_logger = logging.getLogger(__name__)
 
 DEFAULT_GRID_POINTS = 128
 """int: default number of grid points along the arclength"""
+MAX_GRID_POINTS = 4096
+r"""int: largest number of grid points: the round-off floor of the fourth difference,
+:math:`16\,\epsilon_{\rm mach} n^4 |\mathbf r|`, reaches the size of the rates
+themselves (1 for a unit displacement) at :math:`n = (16 \epsilon_{\rm mach})^{-1/4}
+= 2^{12}` (:math:`\epsilon_{\rm mach} = 2^{-52}`); beyond it the computed bending
+rate is round-off"""
+MIN_GRID_POINTS = 8
+"""int: smallest number of grid points (two four-point end closures)"""
+
+
+def _is_real(value) -> bool:
+    return isinstance(value, int | float | np.integer | np.floating) and not isinstance(
+        value, bool
+    )
+
+
+def _positive(name: str, value, *, allow_none: bool = False) -> None:
+    """Raise TypeError / ValueError unless `value` is a positive finite number."""
+    if value is None and allow_none:
+        return
+    if not _is_real(value):
+        raise TypeError(f"{name} must be a positive number, got {value!r}")
+    if not (math.isfinite(value) and value > 0):
+        raise ValueError(f"{name} must be a positive finite number, got {value!r}")
+
+
+def check_grid_points(grid_points) -> int:
+    """Return `grid_points` as an int; TypeError / ValueError naming the range.
+
+    Args:
+        grid_points: an integer in [MIN_GRID_POINTS, MAX_GRID_POINTS]
+    """
+    if not (
+        isinstance(grid_points, int | np.integer) and not isinstance(grid_points, bool)
+    ):
+        raise TypeError(f"grid_points must be an integer, got {grid_points!r}")
+    if not MIN_GRID_POINTS <= grid_points <= MAX_GRID_POINTS:
+        raise ValueError(
+            f"grid_points must lie in [{MIN_GRID_POINTS}, {MAX_GRID_POINTS}], got "
+            f"{grid_points} (above {MAX_GRID_POINTS} the round-off of the fourth "
+            "difference, 16 eps n^4, exceeds the bending rate itself)"
+        )
+    return int(grid_points)
+
+
+def estimate_memory(scene: Scene, grid_points: int, *, reduced: bool) -> int:
+    """Bytes a solve of `scene` on `grid_points` needs, estimated from its unknowns.
+
+    Per unknown: the sparse Jacobian (about 6 entries per filament it couples to,
+    held in up to four copies of 16 bytes per entry while it is assembled and
+    converted), the banded LU (about 21 rows of 8 bytes per coupled filament, the
+    bandwidth being about 14 per filament) and some 20 work vectors.
+    """
+    coupled = 1 if reduced else scene.num_filaments
+    unknowns = 2 * grid_points * (1 if reduced else scene.num_filaments)
+    per_unknown = 64 * 6 * coupled + 2 * 8 * 21 * coupled + 160
+    return int(unknowns * per_unknown)
+
+
+def available_memory() -> int | None:
+    """Bytes of memory available to a new allocation (MemAvailable), if known."""
+    try:
+        with open("/proc/meminfo") as f:
+            for line in f:
+                if line.startswith("MemAvailable:"):
+                    return int(line.split()[1]) * 1024
+    except (OSError, ValueError, IndexError):
+        pass
+    try:
+        return os.sysconf("SC_AVPHYS_PAGES") * os.sysconf("SC_PAGE_SIZE")
+    except (ValueError, OSError, AttributeError):
+        return None
+
+
+def check_memory(scene: Scene, grid_points: int, *, reduced: bool) -> None:
+    """Raise MemoryError (before allocating) when a solve will not fit in memory."""
+    need = estimate_memory(scene, grid_points, reduced=reduced)
+    have = available_memory()
+    if have is not None and need > have:
+        raise MemoryError(
+            f"grid_points = {grid_points} with {scene.num_filaments} filament(s) needs "
+            f"about {need / 2**30:.3g} GiB, but {have / 2**30:.3g} GiB are available"
+        )
 
 
 def make_pde(scene: Scene, *, reduce: bool | None = None) -> BundlingPDE | RingPDE:
@@ -60,11 +152,14 @@ class Run:
         scene: the scene
         eq: the PDE solved
         state: final state (of the PDE solved; `positions` has every filament)
-        t: final time
+        t: final time (the time reached, also when the run was stopped early)
         energy (:class:`BendingEnergyTracker`): bending energy over time
         distance (:class:`DistanceTracker`): minimum distance over time
         steady (:class:`SteadyStateTracker` or None): steady-state detection
         info (dict): py-pde's diagnostics
+        stop_reason (str or None): why the run ended early (``"SIGINT"``,
+            ``"SIGTERM"``, ``"max_wall"``); `None` when it ran to its end
+        storage_path (Path or None): the run file written
     """
 
     scene: Scene
@@ -75,6 +170,13 @@ class Run:
     distance: DistanceTracker
     steady: SteadyStateTracker | None
     info: dict = field(default_factory=dict)
+    stop_reason: str | None = None
+    storage_path: Path | None = None
+
+    @property
+    def interrupted(self) -> bool:
+        """bool: whether the run was ended early on request (signal, wall time)"""
+        return self.stop_reason is not None
 
     @property
     def positions(self) -> np.ndarray:
@@ -82,10 +184,18 @@ class Run:
         return self.eq.filament_positions(self.state)
 
     def summary(self) -> dict[str, Any]:
-        """The JSON summary of the final state (see :func:`summarize`)."""
+        """The JSON summary of the final state (see :func:`summarize`), with ``t``,
+        ``min_distance_run`` (smallest distance at any tracked time; `None` for one
+        filament), ``interrupted`` and ``stop_reason``."""
         out = summarize(self.eq, self.state)
         out["t"] = self.t
-        out["min_distance_run"] = min(self.distance.minimum, out["min_distance"])
+        run_min = min(
+            self.distance.minimum,
+            math.inf if out["min_distance"] is None else out["min_distance"],
+        )
+        out["min_distance_run"] = run_min if math.isfinite(run_min) else None
+        out["interrupted"] = self.interrupted
+        out["stop_reason"] = self.stop_reason
         return out
 
 
@@ -101,36 +211,72 @@ def solve_scene(
     interval: float = 0.05,
     steady_tol: float | None = None,
     storage_path=None,
+    overwrite: bool = True,
+    protect=(),
     progress: bool = False,
     trackers: list | None = None,
     eq=None,
+    max_wall: float | None = None,
+    monitor: StepMonitor | None = None,
     **solver_kwargs,
 ) -> Run:
     """Solve `scene` from the straight start (or `state`) until `t_end`.
 
+    A run can end early on request, cleanly at its next step: after `max_wall`
+    seconds, or when `monitor` is asked to stop (e.g. by SIGINT / SIGTERM inside
+    :meth:`~bundling_pde.interrupt.StepMonitor.catch_signals`). It then returns
+    normally with ``run.stop_reason`` set and ``run.t`` the time reached, and its
+    run file holds the states reached (status ``"interrupted"``).
+
     Args:
         scene (:class:`~bundling_pde.scene.Scene`): the scene
         t_end (float): final time (units of the bending time T_b)
-        grid_points (int): number of points along the arclength
+        grid_points (int): number of points along the arclength, in
+            [MIN_GRID_POINTS, MAX_GRID_POINTS]
         state: initial state (default: straight filaments)
         reduce (bool or None): see :func:`make_pde`
         solver (str): any py-pde solver name; ``"rosenbrock"`` is ours
         backend (str): ``"numpy"`` or ``"numba"`` for the right-hand side
         interval (float): simulation-time interval of the trackers and storage
         steady_tol (float or None): stop once max |dr/dt| falls below this
-        storage_path: write the trajectory to this HDF5 file
-        progress (bool): show py-pde's progress bar
+        storage_path: write the trajectory to this HDF5 file (safely, see
+            :class:`~bundling_pde.storage.RunWriter`)
+        overwrite (bool): replace an existing `storage_path` (else FileExistsError)
+        protect: files `storage_path` must never replace (e.g. the scene file)
+        progress (bool): show a progress bar (moved at every step with our solver)
         trackers (list): further py-pde trackers
         eq: solve this PDE instead of ``make_pde(scene)`` (e.g. a
             :class:`~bundling_pde.protocols.ProtocolPDE`)
+        max_wall (float or None): wall-clock budget in seconds
+        monitor (:class:`~bundling_pde.interrupt.StepMonitor` or None): watches
+            the steps (stop requests, progress); made from `max_wall` if omitted
         **solver_kwargs: passed to the solver (e.g. ``rtol``, ``atol``, ``dt``)
+
+    Raises:
+        TypeError, ValueError: a parameter out of its range (named)
+        MemoryError: the run would not fit in memory (checked before allocating)
     """
-    if not (math.isfinite(t_end) and t_end > 0):
-        raise ValueError(f"t_end must be a positive time, got {t_end}")
+    if not isinstance(scene, Scene):
+        raise TypeError(f"scene must be a Scene, got {type(scene).__name__}")
+    _positive("t_end", t_end)
+    _positive("interval", interval)
+    _positive("steady_tol", steady_tol, allow_none=True)
+    _positive("max_wall", max_wall, allow_none=True)
+    if backend not in ("numpy", "numba", "auto"):
+        raise ValueError(f"backend must be 'numpy' or 'numba', got {backend!r}")
+    if not isinstance(solver, str):
+        raise TypeError(f"solver must be a py-pde solver name, got {solver!r}")
+    if monitor is not None and max_wall is not None:
+        raise ValueError("give max_wall or monitor (with its own max_wall), not both")
     if eq is None:
         eq = make_pde(scene, reduce=reduce)
     if state is None:
+        grid_points = check_grid_points(grid_points)
+        check_memory(scene, grid_points, reduced=isinstance(eq, RingPDE))
         state = eq.get_initial_state(make_grid(grid_points))
+    if monitor is None:
+        monitor = StepMonitor(max_wall=max_wall)
+    monitor.t_end = float(t_end)
     energy = BendingEnergyTracker(eq, interval)
     distance = DistanceTracker(eq, interval)
     tracker_list: list = [energy, distance]
@@ -138,25 +284,73 @@ def solve_scene(
     if steady_tol is not None:
         steady = SteadyStateTracker(eq, interval, tol=steady_tol)
         tracker_list.append(steady)
-    if storage_path is not None:
-        storage = run_storage(storage_path, scene, reduced=isinstance(eq, RingPDE))
-        tracker_list.append(storage.tracker(interval))
+    bar = None
     if progress:
-        tracker_list.append("progress")
+        if solver == "rosenbrock":
+            bar = _ProgressBar(float(t_end))
+            monitor.progress = bar
+        else:
+            tracker_list.append("progress")
+    if solver == "rosenbrock":
+        solver_kwargs["step_monitor"] = monitor
+    else:
+        tracker_list.append(StopTracker(monitor, min(interval, 0.01 * t_end)))
     tracker_list.extend(trackers or [])
     dt = solver_kwargs.pop("dt", 1e-6)
-    result, info = eq.solve(
-        state,
-        t_end,
-        dt=dt,
-        solver=solver,
-        backend=backend,
-        tracker=tracker_list,
-        ret_info=True,
-        **solver_kwargs,
-    )
-    t_final = float(info.get("controller", {}).get("t_final", t_end))
-    return Run(scene, eq, result, t_final, energy, distance, steady, info)
+    writer = None
+    if storage_path is not None:
+        writer = RunWriter(
+            storage_path,
+            scene,
+            reduced=isinstance(eq, RingPDE),
+            overwrite=overwrite,
+            protect=protect,
+        )
+    with writer if writer is not None else contextlib.nullcontext():
+        if writer is not None:
+            tracker_list.append(writer.tracker(interval))
+        try:
+            result, info = eq.solve(
+                state,
+                t_end,
+                dt=dt,
+                solver=solver,
+                backend=backend,
+                tracker=tracker_list,
+                ret_info=True,
+                **solver_kwargs,
+            )
+        finally:
+            if bar is not None:
+                bar.close()
+        t_final = float(info.get("controller", {}).get("t_final", t_end))
+        t_final = float(info.get("solver", {}).get("t_stopped", t_final))
+        reason = monitor.reason
+        if writer is not None:
+            status = "complete" if reason is None else "interrupted"
+            extra = {"t_reached": t_final, "stop_reason": reason}
+            writer.finish(status, result, t_final, **extra)
+    if reason is not None:
+        _logger.info("run stopped at t = %g (%s)", t_final, reason)
+    path = Path(storage_path) if writer is not None and writer.status else None
+    return Run(scene, eq, result, t_final, energy, distance, steady, info, reason, path)
+
+
+class _ProgressBar:
+    """A tqdm bar over simulation time, moved from the solver's steps."""
+
+    def __init__(self, t_end: float):
+        from tqdm.auto import tqdm
+
+        self.bar = tqdm(total=t_end, unit="T_b", dynamic_ncols=True)
+
+    def __call__(self, t: float, dt: float, steps: int) -> None:
+        self.bar.n = min(t, self.bar.total)
+        self.bar.set_postfix_str(f"dt={dt:.2g} steps={steps}", refresh=False)
+        self.bar.refresh()
+
+    def close(self) -> None:
+        self.bar.close()
 
 
 def steady_state(
@@ -176,6 +370,8 @@ def steady_state(
         tol (float): residual max |dr/dt| of a steady state
         **kwargs: passed to :func:`solve_scene`
     """
+    _positive("t_max", t_max)
+    _positive("tol", tol)
     kwargs.setdefault("interval", 0.25)
     return solve_scene(scene, t_max, grid_points=grid_points, steady_tol=tol, **kwargs)
 
@@ -184,17 +380,18 @@ def summarize(eq, state) -> dict[str, Any]:
     """JSON-ready summary of a state.
 
     Keys: ``tip`` ([x, y] at s = 1 per filament, units of h0), ``bending_energy`` (per
-    filament), ``min_distance`` (units of h0), ``regime``, ``winding`` (turn of each
+    filament), ``min_distance`` (units of h0; `None` for a single filament), ``regime``, ``winding`` (turn of each
     pair's separation from base to tip, in units of pi), ``residual`` (max |dr/dt|),
     ``grid_points``.
     """
     pos = eq.filament_positions(state)
     residual = float(np.abs(eq.evolution_rate(state, 0).data).max())
     tips = clamped_free_operators(pos.shape[-1]).tip_value(pos)  # at s = 1
+    d_min = min_distance(pos)
     return {
         "tip": [[float(x), float(y)] for x, y in tips],
         "bending_energy": [float(e) for e in eq.bending_energy(state)],
-        "min_distance": min_distance(pos),
+        "min_distance": float(d_min) if math.isfinite(d_min) else None,
         "regime": classify_regime(pos),
         "winding": [
             winding_angle(pos, i, j) / np.pi

@@ -32,6 +32,7 @@ Registered with py-pde as ``solver="rosenbrock"``.
 from __future__ import annotations
 
 import math
+from collections.abc import Callable
 from typing import Any
 
 import numpy as np
@@ -39,6 +40,7 @@ from pde.solvers.base import SolverBase
 from pde.tools.math import OnlineStatistics
 from scipy import sparse
 
+from .interrupt import RunStopped
 from .linsolve import ShiftedFactorizer
 
 GAMMA = 1 + 1 / math.sqrt(2)
@@ -109,6 +111,7 @@ class RosenbrockSolver(SolverBase):
         adaptive: bool = True,
         scheme: str = "ros34pw2",
         linear_solver: str = "auto",
+        step_monitor: Callable[[float, float], str | None] | None = None,
     ):
         r"""
         Args:
@@ -124,6 +127,11 @@ class RosenbrockSolver(SolverBase):
             linear_solver (str): factorisation of :math:`I - \gamma\tau J`:
                 ``"banded"``, ``"splu"`` or ``"auto"`` (banded when narrow; see
                 :mod:`bundling_pde.linsolve`)
+            step_monitor (callable): ``step_monitor(t, dt)``, called after every
+                step attempt; when it returns a reason (not `None`) the run ends
+                at that step with :class:`~bundling_pde.interrupt.RunStopped`
+                (the state and ``info["t_stopped"]`` hold the last accepted step;
+                see :class:`~bundling_pde.interrupt.StepMonitor`)
         """
         super().__init__(pde, backend=backend)
         for name, value in (("rtol", rtol), ("atol", atol)):
@@ -146,6 +154,9 @@ class RosenbrockSolver(SolverBase):
         self.order = SCHEMES[scheme]
         ShiftedFactorizer(method=linear_solver)  # ValueError for an unknown method
         self.linear_solver = linear_solver
+        if step_monitor is not None and not callable(step_monitor):
+            raise TypeError("step_monitor must be callable(t, dt) or None")
+        self.step_monitor = step_monitor
 
     def make_stepper(self, state, dt: float | None = None):
         """Create the stepping function ``stepper(state, t_start, t_end) -> t``."""
@@ -171,6 +182,7 @@ class RosenbrockSolver(SolverBase):
         if not self.adaptive and not dt:
             raise ValueError("fixed steps (adaptive=False) need a time step dt")
         current = {"dt": float(dt) if dt else 1e-6}
+        monitor = self.step_monitor
 
         def rate(y: np.ndarray, t: float) -> np.ndarray:
             return np.asarray(rhs(y.reshape(shape), t), dtype=float).reshape(-1)
@@ -253,6 +265,12 @@ class RosenbrockSolver(SolverBase):
                     if current["dt"] < self.dt_min:
                         field.data[:] = y.reshape(shape)
                         raise SolverInstability(self._describe(y, t, tau, shape))
+                if monitor is not None and (reason := monitor(t, current["dt"])):
+                    field.data[:] = y.reshape(shape)
+                    info["post_step_data"] = post_data
+                    info["t_stopped"] = t
+                    info["dt"] = current["dt"]
+                    raise RunStopped(f"stopped at t={t:.6g} ({reason})")
             info["post_step_data"] = post_data
             info["dt"] = current["dt"]
             field.data[:] = y.reshape(shape)
