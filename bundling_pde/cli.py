@@ -1,8 +1,18 @@
-"""The ``bundling-pde`` command line: run, steady (and more, see ``--help``).
+"""The ``bundling-pde`` command line: run, steady, continue, play.
 
-Every subcommand reads a TOML scene file (format in :mod:`bundling_pde.scene`) and
-prints one JSON object on stdout. A bad scene file or option prints one line naming the
-parameter on stderr and exits with status 2, without a traceback.
+Every subcommand prints one JSON object on stdout (strict JSON: a value that is not
+a finite number is ``null``). A bad scene file, option or file (missing, damaged,
+not writable, ...) prints one line naming it on stderr and exits with status 2,
+without a traceback. Exit statuses:
+
+====  ==========================================================================
+0     done
+1     the run failed (e.g. the solver became unstable); ``--out`` is left as it was
+2     bad input: scene file, option, run file, output path, memory
+3     ``--max-wall`` used up: the summary and ``--out`` hold the state reached
+130   SIGINT (Ctrl-C): stopped at the next step, summary and ``--out`` kept
+143   SIGTERM: as SIGINT
+====  ==========================================================================
 
 Examples::
 
@@ -18,8 +28,14 @@ import math
 import sys
 from collections.abc import Sequence
 
+EXIT_FAILED = 1
+"""int: exit status of a run that failed (solver instability, guard)"""
 EXIT_USAGE = 2
-"""int: exit status for a bad scene file or option"""
+"""int: exit status for a bad scene file, option or file"""
+EXIT_MAX_WALL = 3
+"""int: exit status of a run ended by ``--max-wall`` (its partial result is kept)"""
+EXIT_SIGNAL = {"SIGINT": 130, "SIGTERM": 143}
+"""dict: exit status of a run ended by a signal (128 + the signal number)"""
 
 
 class _Parser(argparse.ArgumentParser):
@@ -67,38 +83,63 @@ def build_parser() -> argparse.ArgumentParser:
     parser = _Parser(prog="bundling-pde", description=__doc__.splitlines()[0])
     sub = parser.add_subparsers(dest="command", required=True, parser_class=_Parser)
 
-    def common(p):
+    def common(p, *, rtol: bool = True, bu_help: str | None = None):
         p.add_argument("scene", help="TOML scene file")
         p.add_argument(
             "--grid-points",
             type=_positive_int("--grid-points", 8),
             default=128,
-            help="grid points along the arclength (default 128)",
+            help="grid points along the arclength (default 128, at most 2048)",
         )
         p.add_argument(
             "--bu",
             type=_finite("--bu"),
             default=None,
-            help="set every filament's Bundling number to this value",
+            help=bu_help or "set every filament's Bundling number to this value",
+        )
+        if rtol:
+            p.add_argument(
+                "--rtol",
+                type=_finite("--rtol", positive=True),
+                default=1e-4,
+                help="relative tolerance of the time stepper (default 1e-4)",
+            )
+
+    def stepping(p):
+        p.add_argument(
+            "--max-wall",
+            type=_finite("--max-wall", positive=True),
+            default=None,
+            metavar="SECONDS",
+            help="end the run cleanly after this wall time, keeping the state reached "
+            "(exit status 3)",
         )
         p.add_argument(
-            "--rtol",
-            type=_finite("--rtol", positive=True),
-            default=1e-4,
-            help="relative tolerance of the time stepper (default 1e-4)",
+            "--progress",
+            action="store_true",
+            help="show a progress bar (moves with every step)",
         )
 
     p_run = sub.add_parser("run", help="run a scene and store its trajectory")
     common(p_run)
     p_run.add_argument("--t-end", type=_finite("--t-end", positive=True), required=True)
-    p_run.add_argument("--out", default=None, help="HDF5 file for the trajectory")
+    p_run.add_argument(
+        "--out",
+        default=None,
+        help="HDF5 file for the trajectory (refused if it exists, unless --force)",
+    )
+    p_run.add_argument(
+        "--force",
+        action="store_true",
+        help="replace an existing --out (never the scene file)",
+    )
     p_run.add_argument(
         "--interval",
         type=_finite("--interval", positive=True),
         default=0.05,
         help="storage and tracker interval in simulation time (default 0.05)",
     )
-    p_run.add_argument("--progress", action="store_true", help="show a progress bar")
+    stepping(p_run)
 
     p_steady = sub.add_parser("steady", help="steady state from the straight start")
     common(p_steady)
@@ -114,11 +155,17 @@ def build_parser() -> argparse.ArgumentParser:
         default=1e-5,
         help="residual max |dr/dt| of a steady state (default 1e-5)",
     )
+    stepping(p_steady)
     p_cont = sub.add_parser(
         "continue",
         help="continue steady states in Bu, find folds (JSON: folds, branch)",
     )
-    common(p_cont)
+    common(
+        p_cont,
+        rtol=False,
+        bu_help="first filament's Bu to start the continuation at (default "
+        "min(0.05, TO/2)); the scene's Bu values give the direction",
+    )
     p_cont.add_argument(
         "--to",
         type=_finite("--to", positive=True),
@@ -134,16 +181,34 @@ def build_parser() -> argparse.ArgumentParser:
     return parser
 
 
-def _load_scene(args):
+def _load_scene(args, *, set_bu: bool = True):
     from .scene import Scene
 
     scene = Scene.from_file(args.scene)
-    if args.bu is not None:
+    if set_bu and args.bu is not None:
         scene = scene.with_bundling_number(args.bu)
     return scene
 
 
-def _cmd_run(args) -> dict:
+class _Stopped:
+    """How a run ended early: the reason, the time reached and the file kept."""
+
+    def __init__(self, run, out):
+        self.reason = run.stop_reason
+        self.t = run.t
+        self.out = out if run.storage_path is not None else None
+
+    @property
+    def status(self) -> int:
+        return EXIT_SIGNAL.get(self.reason, EXIT_MAX_WALL)
+
+    def message(self) -> str:
+        why = "--max-wall used up" if self.reason == "max_wall" else self.reason
+        kept = f"; the run so far is in {self.out}" if self.out else ""
+        return f"bundling-pde: stopped ({why}) at t = {self.t:.6g}{kept}"
+
+
+def _cmd_run(args, monitor) -> tuple[dict, _Stopped | None]:
     from .run import solve_scene
 
     scene = _load_scene(args)
@@ -152,18 +217,21 @@ def _cmd_run(args) -> dict:
         args.t_end,
         grid_points=args.grid_points,
         storage_path=args.out,
+        overwrite=args.force,
+        protect=[args.scene],
         interval=args.interval,
         progress=args.progress,
+        monitor=monitor,
         rtol=args.rtol,
         atol=args.rtol / 100,
     )
     out = run.summary()
     if args.out:
         out["out"] = str(args.out)
-    return out
+    return out, _Stopped(run, args.out) if run.interrupted else None
 
 
-def _cmd_steady(args) -> dict:
+def _cmd_steady(args, monitor) -> tuple[dict, _Stopped | None]:
     from .run import steady_state
 
     scene = _load_scene(args)
@@ -172,24 +240,44 @@ def _cmd_steady(args) -> dict:
         grid_points=args.grid_points,
         t_max=args.t_max,
         tol=args.tol,
+        progress=args.progress,
+        monitor=monitor,
         rtol=args.rtol,
         atol=args.rtol / 100,
     )
     out = run.summary()
     out["steady"] = bool(run.steady.reached)
-    return out
+    return out, _Stopped(run, None) if run.interrupted else None
 
 
-def _cmd_continue(args) -> dict:
-    from .continuation import cli_continue
+def _cmd_continue(args, monitor) -> tuple[dict, None]:
+    from .continuation import continue_branch
+    from .run import check_grid_points
 
-    return cli_continue(_load_scene(args), args)
+    scene = _load_scene(args, set_bu=False)
+    bu_max = float(args.bu_max)
+    bu_start = min(0.05, bu_max / 2) if args.bu is None else float(args.bu)
+    if bu_start >= bu_max:
+        raise _UsageError(
+            f"--to ({bu_max:g}) must exceed the start --bu ({bu_start:g})"
+        )
+    grid_points = check_grid_points(args.grid_points)
+    branch = continue_branch(
+        scene, bu_start=bu_start, bu_max=bu_max, grid_points=grid_points
+    )
+    return {
+        "folds": [f.to_dict() for f in branch.folds],
+        "branch": branch.table(),
+        "stop_reason": branch.stop_reason,
+        "bu_start": bu_start,
+        "grid_points": grid_points,
+    }, None
 
 
-def _cmd_play(args) -> dict:
-    from .playback import cli_play
+def _cmd_play(args, monitor) -> tuple[dict, None]:
+    from .playback import play
 
-    return cli_play(args)
+    return play(args.run_file, args.out, movie=bool(args.movie)), None
 
 
 COMMANDS = {
@@ -198,27 +286,77 @@ COMMANDS = {
     "continue": _cmd_continue,
     "play": _cmd_play,
 }
-"""dict: subcommand name -> function(args) returning the JSON summary"""
+"""dict: subcommand name -> function(args, monitor) returning (JSON summary, stop)"""
+
+
+def strict_json(value):
+    """`value` with every non-finite float replaced by `None` (strict JSON)."""
+    if isinstance(value, dict):
+        return {str(k): strict_json(v) for k, v in value.items()}
+    if isinstance(value, list | tuple):
+        return [strict_json(v) for v in value]
+    if isinstance(value, bool) or value is None or isinstance(value, str | int):
+        return value
+    if isinstance(value, float):
+        return value if math.isfinite(value) else None
+    try:  # numpy scalars and the like
+        number = float(value)
+    except (TypeError, ValueError):
+        return str(value)
+    return number if math.isfinite(number) else None
+
+
+def _os_error(err: OSError) -> str:
+    """One line for a file-system error: the path and what is wrong."""
+    what = err.strerror or str(err) or type(err).__name__
+    path = err.filename
+    if path is None:
+        return what
+    if err.filename2 is not None:
+        return f"{path} -> {err.filename2}: {what}"
+    return f"{path}: {what}"
 
 
 def main(argv: Sequence[str] | None = None) -> int:
     """Entry point of ``bundling-pde``; returns the exit status."""
+    from .interrupt import StepMonitor
+
     parser = build_parser()
+    stopped = None
+    monitor = StepMonitor()
     try:
         args = parser.parse_args(argv)
-        result = COMMANDS[args.command](args)
+        command = COMMANDS[args.command]
+        if args.command in ("run", "steady"):  # these stop cleanly at a step
+            monitor.max_wall = args.max_wall
+            with monitor.catch_signals():
+                result, stopped = command(args, monitor)
+        else:
+            result, stopped = command(args, monitor)
+        text = json.dumps(strict_json(result), allow_nan=False)
     except _UsageError as err:
-        print(f"bundling-pde: error: {err}", file=sys.stderr)
-        return EXIT_USAGE
-    except ValueError as err:
-        print(f"bundling-pde: error: {err}", file=sys.stderr)
-        return EXIT_USAGE
+        return _fail(f"error: {err}", EXIT_USAGE)
+    except (ValueError, TypeError) as err:
+        return _fail(f"error: {err}", EXIT_USAGE)
+    except MemoryError as err:
+        return _fail(f"error: out of memory: {err}", EXIT_USAGE)
+    except OSError as err:  # file-system errors (and h5py's) are input errors
+        return _fail(f"error: {_os_error(err)}", EXIT_USAGE)
+    except KeyboardInterrupt:  # before or after the run, outside its step loop
+        return _fail("interrupted (SIGINT)", EXIT_SIGNAL["SIGINT"])
     except RuntimeError as err:  # e.g. SolverInstability: the run went unstable
-        print(f"bundling-pde: run failed: {err}", file=sys.stderr)
-        return 1
-    json.dump(result, sys.stdout)
-    sys.stdout.write("\n")
+        return _fail(f"run failed: {err}", EXIT_FAILED)
+    sys.stdout.write(text + "\n")
+    sys.stdout.flush()
+    if stopped is not None:
+        print(stopped.message(), file=sys.stderr)
+        return stopped.status
     return 0
+
+
+def _fail(message: str, status: int) -> int:
+    print(f"bundling-pde: {' '.join(str(message).split())}", file=sys.stderr)
+    return status
 
 
 if __name__ == "__main__":  # pragma: no cover

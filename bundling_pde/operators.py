@@ -134,40 +134,49 @@ def clamped_free_operators(n: int) -> ClampedFreeOperators:
     h = 1.0 / n
     # extension to the ghosts for a clamped value of zero: u_ext = ext @ u; a nonzero
     # clamped value u_end is handled by applying the operators to u - u_end, since
-    # constants satisfy all four end conditions and are annihilated exactly
-    ext = np.zeros((n + 4, n))
-    ext[2 : n + 2] = np.eye(n)
+    # constants satisfy all four end conditions and are annihilated exactly. Every
+    # matrix is sparse: memory O(n), so large grids need no dense n x n array
+    rows = [np.arange(2, n + 2)]
+    cols = [np.arange(n)]
+    vals = [np.ones(n)]
     idx, w = _ghost_weights(n, "clamped", npts)
     for k, row in ((1, 0), (0, 1)):  # u_{-1} -> position 1, u_{-2} -> position 0
-        ext[k, idx] = w[row, 1:]
+        rows.append(np.full(len(idx), k))
+        cols.append(idx)
+        vals.append(w[row, 1:])
     idx, w = _ghost_weights(n, "free", npts)
     for k, row in ((n + 2, 0), (n + 3, 1)):
-        ext[k, idx] = w[row, 1:]
+        rows.append(np.full(len(idx), k))
+        cols.append(idx)
+        vals.append(w[row, 1:])
+    ext = sparse.csr_matrix(
+        (np.concatenate(vals), (np.concatenate(rows), np.concatenate(cols))),
+        shape=(n + 4, n),
+    )
     stencil4 = np.array([1.0, -4.0, 6.0, -4.0, 1.0]) / h**4
     stencil2 = np.array([1.0, -2.0, 1.0]) / h**2
-    s4 = sparse.diags(stencil4, np.arange(5), shape=(n, n + 4))
-    s2 = sparse.diags(stencil2, np.arange(3) + 1, shape=(n, n + 4))
-    d4 = np.asarray(s4 @ ext)
-    d2 = np.asarray(s2 @ ext)
-    d4[np.abs(d4) < 1e-12 * np.abs(d4).max()] = 0.0
-    bands = np.zeros((n, 7))
-    for i in range(n):
-        for k in range(7):
-            j = i + k - 3
-            if 0 <= j < n:
-                bands[i, k] = d4[i, j]
-    if not np.allclose(
-        d4[np.abs(np.subtract.outer(np.arange(n), np.arange(n))) > 3], 0
-    ):
+    s4 = sparse.diags(stencil4, np.arange(5), shape=(n, n + 4), format="csr")
+    s2 = sparse.diags(stencil2, np.arange(3) + 1, shape=(n, n + 4), format="csr")
+    d4 = sparse.csr_matrix(s4 @ ext)
+    d2 = sparse.csr_matrix(s2 @ ext)
+    d4.data[np.abs(d4.data) < 1e-12 * np.abs(d4.data).max()] = 0.0
+    d4.eliminate_zeros()
+    d2.eliminate_zeros()
+    coo = d4.tocoo()
+    if np.any(np.abs(coo.row - coo.col) > 3):
         raise AssertionError("fourth difference is wider than seven bands")
+    bands = np.zeros((n, 7))
+    bands[coo.row, coo.col - coo.row + 3] = coo.data
     # value at s = 1 of the free-end polynomial, from the last npts unknowns
     tip = _end_value_weights(n, npts)
     for arr in (bands, tip):
         arr.setflags(write=False)
+    d4.sort_indices()
+    d2.sort_indices()
     return ClampedFreeOperators(
         n=n,
-        d4=sparse.csr_matrix(d4),
-        d2=sparse.csr_matrix(d2),
+        d4=d4,
+        d2=d2,
         d4_bands=bands,
         tip_weights=tip,
     )

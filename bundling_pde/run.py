@@ -43,12 +43,12 @@ _logger = logging.getLogger(__name__)
 
 DEFAULT_GRID_POINTS = 128
 """int: default number of grid points along the arclength"""
-MAX_GRID_POINTS = 4096
-r"""int: largest number of grid points: the round-off floor of the fourth difference,
-:math:`16\,\epsilon_{\rm mach} n^4 |\mathbf r|`, reaches the size of the rates
-themselves (1 for a unit displacement) at :math:`n = (16 \epsilon_{\rm mach})^{-1/4}
-= 2^{12}` (:math:`\epsilon_{\rm mach} = 2^{-52}`); beyond it the computed bending
-rate is round-off"""
+MAX_GRID_POINTS = 2048
+r"""int: largest number of grid points. The round-off floor of the computed bending
+rate is about :math:`16\,\epsilon_{\rm mach} n^4 |\mathbf r|`: 0.06 for a unit
+displacement at n = 2048 (steady-state tolerances are raised to four times it,
+0.25), and at :math:`n = (16 \epsilon_{\rm mach})^{-1/4} = 4096` it equals the rate
+itself; finer grids give round-off, not accuracy"""
 MIN_GRID_POINTS = 8
 """int: smallest number of grid points (two four-point end closures)"""
 
@@ -82,8 +82,9 @@ def check_grid_points(grid_points) -> int:
     if not MIN_GRID_POINTS <= grid_points <= MAX_GRID_POINTS:
         raise ValueError(
             f"grid_points must lie in [{MIN_GRID_POINTS}, {MAX_GRID_POINTS}], got "
-            f"{grid_points} (above {MAX_GRID_POINTS} the round-off of the fourth "
-            "difference, 16 eps n^4, exceeds the bending rate itself)"
+            f"{grid_points} (the round-off of the fourth difference, 16 eps n^4, is "
+            f"{16 * 2.0**-52 * MAX_GRID_POINTS**4:.2g} at n = {MAX_GRID_POINTS} and "
+            "grows as n^4, swamping the bending rate)"
         )
     return int(grid_points)
 
@@ -309,6 +310,8 @@ def solve_scene(
     with writer if writer is not None else contextlib.nullcontext():
         if writer is not None:
             tracker_list.append(writer.tracker(interval))
+        quiet = _QuietStop(monitor)
+        logging.getLogger("pde.solvers.controller").addFilter(quiet)
         try:
             result, info = eq.solve(
                 state,
@@ -321,6 +324,7 @@ def solve_scene(
                 **solver_kwargs,
             )
         finally:
+            logging.getLogger("pde.solvers.controller").removeFilter(quiet)
             if bar is not None:
                 bar.close()
         t_final = float(info.get("controller", {}).get("t_final", t_end))
@@ -334,6 +338,19 @@ def solve_scene(
         _logger.info("run stopped at t = %g (%s)", t_final, reason)
     path = Path(storage_path) if writer is not None and writer.status else None
     return Run(scene, eq, result, t_final, energy, distance, steady, info, reason, path)
+
+
+class _QuietStop(logging.Filter):
+    """Drop py-pde's tracker-time warning after a stop inside a step (py-pde then
+    counts the interrupted step's time as tracker time)."""
+
+    def __init__(self, monitor: StepMonitor):
+        super().__init__()
+        self.monitor = monitor
+
+    def filter(self, record: logging.LogRecord) -> bool:
+        stopped = self.monitor.reason is not None
+        return not (stopped and record.getMessage().startswith("Spent more time"))
 
 
 class _ProgressBar:

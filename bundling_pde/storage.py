@@ -228,8 +228,17 @@ class RunWriter:
 
     def __enter__(self) -> RunWriter:
         self.check()
-        self.path.parent.mkdir(parents=True, exist_ok=True)
-        self._acquire_lock()
+        try:
+            self.path.parent.mkdir(parents=True, exist_ok=True)
+            self._acquire_lock()
+        except FileExistsError:
+            raise
+        except OSError as err:
+            raise OSError(
+                err.errno,
+                f"cannot be written ({err.strerror or err}: {err.filename})",
+                str(self.path),
+            ) from None
         try:
             self.temp.unlink(missing_ok=True)  # left by a writer that died
         except BaseException:

@@ -1,0 +1,7 @@
+"""``python -m bundling_pde``: the ``bundling-pde`` command line."""
+
+import sys
+
+from .cli import main
+
+sys.exit(main())
