@@ -60,7 +60,6 @@ bent branch through its fold 0.4 s, the whole branch to Bu = 60 (160 points) 3 s
    Fold
    continue_branch
    leading_eigenvalues
-   cli_continue
 """
 
 from __future__ import annotations
@@ -576,30 +575,3 @@ def _refine_fold(fam, z, t, ds, tp_end, *, tol, max_iter: int = 40):
         eigenvalue=ev,
         index=-1,
     )
-
-
-def cli_continue(scene: Scene, args) -> dict[str, Any]:
-    """``bundling-pde continue``: scale the scene's Bu values together from near zero
-    until the first filament's Bu reaches ``args.bu_max``.
-
-    Args:
-        scene (:class:`~bundling_pde.scene.Scene`): the scene
-        args: with ``bu_max``, ``grid_points`` (``rtol`` is the time stepper's and is
-            not used by Newton's method)
-
-    Returns:
-        dict: ``folds`` (list of ``{"bu", "bending_energy", ...}`` in the order found),
-        ``branch`` (the table of :meth:`Branch.table`), ``stop_reason``,
-        ``grid_points``
-    """
-    bu_max = float(args.bu_max)
-    bu_start = min(0.05, bu_max / 2)
-    branch = continue_branch(
-        scene, bu_start=bu_start, bu_max=bu_max, grid_points=args.grid_points
-    )
-    return {
-        "folds": [f.to_dict() for f in branch.folds],
-        "branch": branch.table(),
-        "stop_reason": branch.stop_reason,
-        "grid_points": int(args.grid_points),
-    }

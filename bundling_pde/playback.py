@@ -24,7 +24,6 @@ Command line::
    plot_kymograph
    plot_snapshots
    write_movie
-   cli_play
 """
 
 from __future__ import annotations
@@ -55,7 +54,8 @@ def open_run(run_file: str | Path | StoredRun) -> StoredRun:
     """The stored run in `run_file` (a path, or an already loaded run).
 
     Raises:
-        ValueError: if the file is missing or was not written by bundling_pde
+        ValueError: if the file is missing, damaged, was not written by
+            bundling_pde or holds no stored state
     """
     if isinstance(run_file, StoredRun):
         return run_file
@@ -330,6 +330,17 @@ def write_movie(
     return path
 
 
+def _check_out_dir(out_dir: Path) -> None:
+    """Raise ValueError if `out_dir` (or a folder above it) exists as a file."""
+    for path in (out_dir, *out_dir.parents):
+        if path.exists():
+            if not path.is_dir():
+                raise ValueError(
+                    f"picture folder {out_dir}: {path} is a file, not a folder"
+                )
+            return
+
+
 def default_out_dir(run_file: str | Path) -> Path:
     """The folder beside `run_file` for its pictures: ``FILE_play/``."""
     path = Path(run_file)
@@ -366,9 +377,12 @@ def play(
         ``movie_seconds`` (wall time to write it)
     """
     opened = not isinstance(run_file, StoredRun)
+    if out_dir is not None:
+        _check_out_dir(Path(out_dir))
     stored = open_run(run_file)
     source = Path(stored.storage.filename)
     out_dir = Path(out_dir) if out_dir is not None else default_out_dir(source)
+    _check_out_dir(out_dir)
     files = {}
 
     fig, shown = plot_snapshots(stored, times=times)
@@ -415,8 +429,3 @@ def play(
     if opened:
         stored.storage.close()
     return result
-
-
-def cli_play(args) -> dict[str, Any]:
-    """``bundling-pde play``: `args.run_file`, `args.out` (folder), `args.movie`."""
-    return play(args.run_file, args.out, movie=bool(args.movie))

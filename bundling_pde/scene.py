@@ -142,7 +142,7 @@ class Scene:
     bending_coupling: bool = True
 
     def __post_init__(self):
-        bases = np.array(self.bases, dtype=float)
+        bases = _real_array("bases", self.bases)
         if bases.ndim == 1 and bases.size == 2:
             bases = bases[None, :]
         if bases.ndim != 2 or bases.shape[1] != 2 or bases.shape[0] < 1:
@@ -153,7 +153,7 @@ class Scene:
         if not np.all(np.isfinite(bases)):
             raise ValueError("bases must be finite numbers")
         n_fil = bases.shape[0]
-        bu = np.array(self.bundling_number, dtype=float)
+        bu = _real_array("bundling_number", self.bundling_number)
         if bu.ndim == 0:
             bu = np.full(n_fil, float(bu))
         if bu.shape != (n_fil,):
@@ -187,7 +187,13 @@ class Scene:
                         f"{2 * radius:g}): the filaments would overlap"
                     )
         if self.repulsion is not None and not isinstance(self.repulsion, Repulsion):
-            raise ValueError("repulsion must be a Repulsion or None")
+            raise TypeError(
+                f"repulsion must be a Repulsion or None, got {self.repulsion!r}"
+            )
+        if not isinstance(self.bending_coupling, bool | np.bool_):
+            raise TypeError(
+                f"bending_coupling must be True or False, got {self.bending_coupling!r}"
+            )
         bases.setflags(write=False)
         bu.setflags(write=False)
         object.__setattr__(self, "bases", bases)
@@ -246,9 +252,19 @@ class Scene:
             ring_number (bool): whether `bundling_number` is :math:`\mathrm{Bu}_N`
             **kwargs: further :class:`Scene` arguments
         """
+        if not _is_real(num_filaments):
+            raise TypeError(
+                f"num_filaments must be an integer >= 2, got {num_filaments!r}"
+            )
         if int(num_filaments) != num_filaments or num_filaments < 2:
             raise ValueError(
                 f"num_filaments must be an integer >= 2, got {num_filaments}"
+            )
+        if not isinstance(ring_number, bool | np.bool_):
+            raise TypeError(f"ring_number must be True or False, got {ring_number!r}")
+        if not _is_real(bundling_number):
+            raise TypeError(
+                f"bundling_number must be a number, got {bundling_number!r}"
             )
         n = int(num_filaments)
         theta = 2 * np.pi * np.arange(n) / n
@@ -258,83 +274,32 @@ class Scene:
 
     @classmethod
     def from_dict(cls, data: dict[str, Any]) -> Scene:
-        """Build a scene from the dictionary of a scene file (see module docstring)."""
-        if not isinstance(data, dict):
-            raise ValueError("a scene must be a table of parameters")
-        known = {"eps_a", "eps_h", "filament", "ring", "repulsion", "hydrodynamics"}
-        unknown = set(data) - known
-        if unknown:
-            raise ValueError(
-                f"unknown scene parameter(s) {sorted(unknown)}; allowed: {sorted(known)}"
-            )
-        if "ring" in data:
-            if "filament" in data:
-                raise ValueError("ring: give either [ring] or [[filament]] tables")
-            bases, bus = _ring_from_dict(data["ring"])
-            data = {k: v for k, v in data.items() if k != "ring"}
-            data["filament"] = [
-                {"base": list(b), "bu": float(u)}
-                for b, u in zip(bases, bus, strict=True)
-            ]
-        filaments = data.get("filament")
-        if not isinstance(filaments, list) or not filaments:
-            raise ValueError("filament: a scene needs at least one [[filament]] table")
-        bases, bus = [], []
-        for k, fil in enumerate(filaments, start=1):
-            if not isinstance(fil, dict):
-                raise ValueError(f"filament {k}: must be a table with base and bu")
-            extra = set(fil) - {"base", "bu"}
-            if extra:
-                raise ValueError(f"filament {k}: unknown key(s) {sorted(extra)}")
-            if "base" not in fil:
-                raise ValueError(f"filament {k}: base = [x, y] is missing")
-            if "bu" not in fil:
-                raise ValueError(f"filament {k}: bu (its Bundling number) is missing")
-            base = fil["base"]
-            if not (
-                isinstance(base, list)
-                and len(base) == 2
-                and all(_is_number(v) for v in base)
-            ):
-                raise ValueError(
-                    f"filament {k}: base must be [x, y] numbers, got {base}"
-                )
-            if not _is_number(fil["bu"]):
-                raise ValueError(f"filament {k}: bu must be a number, got {fil['bu']}")
-            bases.append([float(v) for v in base])
-            bus.append(float(fil["bu"]))
-        kwargs: dict[str, Any] = {}
-        for key in ("eps_a", "eps_h"):
-            if key in data:
-                if not _is_number(data[key]):
-                    raise ValueError(f"{key} must be a number, got {data[key]!r}")
-                kwargs[key] = float(data[key])
+        """Build a scene from the dictionary of a scene file (see module docstring).
+
+        `data` is only read, never changed. Each table is checked by its own step
+        (:func:`_check_top_level`, :func:`_filaments_from_dict`,
+        :func:`_slenderness_from_dict`, :func:`_repulsion_from_dict`,
+        :func:`_hydrodynamics_from_dict`); every error is a ValueError naming the key.
+        """
+        _check_top_level(data)
+        bases, bus = _filaments_from_dict(data)
+        kwargs: dict[str, Any] = _slenderness_from_dict(data)
         if "repulsion" in data:
-            rep = data["repulsion"]
-            if not isinstance(rep, dict) or set(rep) - {"q", "strength"}:
-                raise ValueError("repulsion: a table with keys q and strength")
-            for key, value in rep.items():
-                if not _is_number(value):
-                    raise ValueError(f"repulsion.{key} must be a number, got {value!r}")
-            kwargs["repulsion"] = Repulsion(**{k: float(v) for k, v in rep.items()})
+            kwargs["repulsion"] = _repulsion_from_dict(data["repulsion"])
         if "hydrodynamics" in data:
-            hyd = data["hydrodynamics"]
-            if not isinstance(hyd, dict) or set(hyd) - {"bending_coupling"}:
-                raise ValueError("hydrodynamics: a table with key bending_coupling")
-            if "bending_coupling" in hyd:
-                if not isinstance(hyd["bending_coupling"], bool):
-                    raise ValueError(
-                        "hydrodynamics.bending_coupling must be true/false"
-                    )
-                kwargs["bending_coupling"] = hyd["bending_coupling"]
-        return cls(np.array(bases), np.array(bus), **kwargs)
+            kwargs.update(_hydrodynamics_from_dict(data["hydrodynamics"]))
+        return cls(bases, bus, **kwargs)
 
     @classmethod
     def from_file(cls, path: str | Path) -> Scene:
         """Read a TOML scene file (see module docstring for the format)."""
         path = Path(path)
         try:
-            text = path.read_text()
+            text = path.read_text(encoding="utf-8")
+        except UnicodeDecodeError as err:
+            raise ValueError(
+                f"scene file {path}: not UTF-8 text (byte {err.start}: {err.reason})"
+            ) from None
         except OSError as err:
             raise ValueError(
                 f"scene file {path}: cannot be read ({err.strerror})"
@@ -406,6 +371,108 @@ class Scene:
         return 0
 
 
+SCENE_KEYS = ("eps_a", "eps_h", "filament", "ring", "repulsion", "hydrodynamics")
+"""tuple: the top-level keys of a scene file"""
+
+
+def _check_top_level(data) -> None:
+    """A scene is a table with known keys only."""
+    if not isinstance(data, dict):
+        raise ValueError("a scene must be a table of parameters")
+    unknown = set(data) - set(SCENE_KEYS)
+    if unknown:
+        raise ValueError(
+            f"unknown scene parameter(s) {sorted(unknown)}; allowed: {sorted(SCENE_KEYS)}"
+        )
+
+
+def _filaments_from_dict(data: dict) -> tuple[np.ndarray, np.ndarray]:
+    """Bases (N, 2) and Bundling numbers (N,) from ``[[filament]]`` or ``[ring]``."""
+    if "ring" in data:
+        if "filament" in data:
+            raise ValueError("ring: give either [ring] or [[filament]] tables")
+        return _ring_from_dict(data["ring"])
+    filaments = data.get("filament")
+    if not isinstance(filaments, list) or not filaments:
+        raise ValueError("filament: a scene needs at least one [[filament]] table")
+    bases, bus = [], []
+    for k, fil in enumerate(filaments, start=1):
+        base, bu = _filament_from_dict(k, fil)
+        bases.append(base)
+        bus.append(bu)
+    return np.array(bases), np.array(bus)
+
+
+def _filament_from_dict(k: int, fil) -> tuple[list[float], float]:
+    """Base and Bu of the `k`-th ``[[filament]]`` table (1-based)."""
+    if not isinstance(fil, dict):
+        raise ValueError(f"filament {k}: must be a table with base and bu")
+    extra = set(fil) - {"base", "bu"}
+    if extra:
+        raise ValueError(f"filament {k}: unknown key(s) {sorted(extra)}")
+    if "base" not in fil:
+        raise ValueError(f"filament {k}: base = [x, y] is missing")
+    if "bu" not in fil:
+        raise ValueError(f"filament {k}: bu (its Bundling number) is missing")
+    base = fil["base"]
+    if not (
+        isinstance(base, list) and len(base) == 2 and all(_is_number(v) for v in base)
+    ):
+        raise ValueError(f"filament {k}: base must be [x, y] numbers, got {base}")
+    if not _is_number(fil["bu"]):
+        raise ValueError(f"filament {k}: bu must be a number, got {fil['bu']}")
+    return [float(v) for v in base], float(fil["bu"])
+
+
+def _slenderness_from_dict(data: dict) -> dict[str, float]:
+    """``eps_a`` and ``eps_h`` where given."""
+    out = {}
+    for key in ("eps_a", "eps_h"):
+        if key in data:
+            if not _is_number(data[key]):
+                raise ValueError(f"{key} must be a number, got {data[key]!r}")
+            out[key] = float(data[key])
+    return out
+
+
+def _repulsion_from_dict(rep) -> Repulsion:
+    """The ``[repulsion]`` table: keys q and strength, both optional."""
+    allowed = {"q", "strength"}
+    if not isinstance(rep, dict):
+        raise ValueError(
+            f"repulsion: must be a table with keys q and strength, got {rep!r}"
+        )
+    unknown = set(rep) - allowed
+    if unknown:
+        raise ValueError(
+            f"repulsion: unknown key(s) {sorted(unknown)}; allowed: {sorted(allowed)}"
+        )
+    for key, value in rep.items():
+        if not _is_number(value):
+            raise ValueError(f"repulsion.{key} must be a number, got {value!r}")
+    return Repulsion(**{k: float(v) for k, v in rep.items()})
+
+
+def _hydrodynamics_from_dict(hyd) -> dict[str, bool]:
+    """The ``[hydrodynamics]`` table: key bending_coupling."""
+    if not isinstance(hyd, dict):
+        raise ValueError(
+            f"hydrodynamics: must be a table with key bending_coupling, got {hyd!r}"
+        )
+    unknown = set(hyd) - {"bending_coupling"}
+    if unknown:
+        raise ValueError(
+            f"hydrodynamics: unknown key(s) {sorted(unknown)}; allowed: ['bending_coupling']"
+        )
+    if "bending_coupling" not in hyd:
+        return {}
+    if not isinstance(hyd["bending_coupling"], bool):
+        raise ValueError(
+            f"hydrodynamics.bending_coupling must be true/false, got {hyd['bending_coupling']!r}"
+        )
+    return {"bending_coupling": hyd["bending_coupling"]}
+
+
 def _ring_from_dict(ring) -> tuple[np.ndarray, np.ndarray]:
     """Bases and per-filament Bu of a ``[ring]`` table."""
     if not isinstance(ring, dict) or set(ring) - {"num_filaments", "bu", "bu_n"}:
@@ -426,8 +493,26 @@ def _is_number(value) -> bool:
     return isinstance(value, int | float) and not isinstance(value, bool)
 
 
+def _is_real(value) -> bool:
+    """A real number of Python or numpy (not a bool, not a string)."""
+    return isinstance(value, int | float | np.integer | np.floating) and not isinstance(
+        value, bool | np.bool_
+    )
+
+
+def _real_array(name: str, value) -> np.ndarray:
+    """`value` as a float array; TypeError unless it holds real numbers only."""
+    arr = np.asarray(value)
+    if arr.dtype.kind == "O":
+        if not all(_is_real(v) for v in arr.ravel()):
+            raise TypeError(f"{name} must be numbers, got {value!r}")
+    elif arr.dtype.kind not in "iuf":
+        raise TypeError(f"{name} must be numbers, got {value!r}")
+    return np.array(arr, dtype=float)
+
+
 def _check_finite(name: str, value) -> None:
-    if not _is_number(value) and not isinstance(value, np.floating):
-        raise ValueError(f"{name} must be a number, got {value!r}")
+    if not _is_real(value):
+        raise TypeError(f"{name} must be a number, got {value!r}")
     if not math.isfinite(value):
         raise ValueError(f"{name} must be finite, got {value}")

@@ -2,18 +2,21 @@
 
 from __future__ import annotations
 
-import argparse
+import json
+from pathlib import Path
 
 import numpy as np
 import pytest
 
+from bundling_pde.cli import main
 from bundling_pde.continuation import (
     BundlingFamily,
-    cli_continue,
     continue_branch,
     leading_eigenvalues,
 )
 from bundling_pde.scene import Scene
+
+SCENE = Path(__file__).parents[1] / "scenes" / "two_filaments.toml"
 
 
 @pytest.fixture(scope="module")
@@ -66,14 +69,27 @@ def test_leading_eigenvalues_of_a_beam():
     assert vals[0].real == pytest.approx(-coeff * 1.8751040687**4, rel=1e-3)
 
 
-def test_cli_continue_json():
-    args = argparse.Namespace(bu_max=2.5, grid_points=32, rtol=1e-4)
-    out = cli_continue(Scene.two_filaments(30.0), args)
+def test_cli_continue_json(capsys):
+    code = main(["continue", str(SCENE), "--to", "2.5", "--grid-points", "32"])
+    out = json.loads(capsys.readouterr().out)
+    assert code == 0
     assert [round(f["bu"], 1) for f in out["folds"]] == [2.1, 1.5]
     assert out["branch"][-1]["bu"] == pytest.approx(2.5)
+    assert out["bu_start"] == pytest.approx(0.05)
     assert {"bu", "bending_energy", "tip", "min_distance", "eigenvalues"} <= set(
         out["branch"][0]
     )
+
+
+def test_cli_continue_starts_at_bu(capsys):
+    """`continue --bu B` starts the branch at Bu = B (it was ignored before)."""
+    code = main(
+        ["continue", str(SCENE), "--bu", "1.0", "--to", "1.2", "--grid-points", "16"]
+    )
+    out = json.loads(capsys.readouterr().out)
+    assert code == 0
+    assert out["branch"][0]["bu"] == pytest.approx(1.0)
+    assert out["bu_start"] == 1.0
 
 
 def test_bad_input():
