@@ -153,7 +153,7 @@ def _check_parent(path: Path) -> None:
         if parent.exists():
             if not parent.is_dir():
                 raise NotADirectoryError(
-                    errno.ENOTDIR, "is a file, not a folder", str(parent)
+                    errno.ENOTDIR, f"{parent} is a file, not a folder", str(path)
                 )
             return
 
