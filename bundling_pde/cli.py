@@ -321,6 +321,7 @@ def main(argv: Sequence[str] | None = None) -> int:
     """Entry point of ``bundling-pde``; returns the exit status."""
     from .interrupt import StepMonitor
 
+    _log_notes_to_stderr()
     parser = build_parser()
     stopped = None
     monitor = StepMonitor()
@@ -352,6 +353,24 @@ def main(argv: Sequence[str] | None = None) -> int:
         print(stopped.message(), file=sys.stderr)
         return stopped.status
     return 0
+
+
+def _log_notes_to_stderr() -> None:
+    """Warnings of the library (e.g. a run that will take long) as one stderr line."""
+    import logging
+
+    class StderrHandler(logging.Handler):  # sys.stderr at the time of writing
+        def emit(self, record):
+            try:
+                print(self.format(record), file=sys.stderr)
+            except Exception:  # noqa: BLE001 - logging must not raise
+                self.handleError(record)
+
+    logger = logging.getLogger("bundling_pde")
+    if not any(type(h).__name__ == "StderrHandler" for h in logger.handlers):
+        handler = StderrHandler(logging.WARNING)
+        handler.setFormatter(logging.Formatter("bundling-pde: note: %(message)s"))
+        logger.addHandler(handler)
 
 
 def _fail(message: str, status: int) -> int:

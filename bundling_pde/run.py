@@ -95,12 +95,13 @@ def estimate_memory(scene: Scene, grid_points: int, *, reduced: bool) -> int:
     Per unknown: the sparse Jacobian (about 6 entries per filament it couples to,
     held in up to four copies of 16 bytes per entry while it is assembled and
     converted), the banded LU (about 21 rows of 8 bytes per coupled filament, the
-    bandwidth being about 14 per filament) and some 20 work vectors.
+    bandwidth being about 14 per filament) and some 20 work vectors; plus a
+    quarter and 64 MiB of margin (measured peaks: README, "Faults").
     """
     coupled = 1 if reduced else scene.num_filaments
     unknowns = 2 * grid_points * (1 if reduced else scene.num_filaments)
     per_unknown = 64 * 6 * coupled + 2 * 8 * 21 * coupled + 160
-    return int(unknowns * per_unknown)
+    return int(1.25 * unknowns * per_unknown) + 64 * 2**20  # margin, fixed costs
 
 
 def available_memory() -> int | None:
@@ -359,7 +360,12 @@ class _ProgressBar:
     def __init__(self, t_end: float):
         from tqdm.auto import tqdm
 
-        self.bar = tqdm(total=t_end, unit="T_b", dynamic_ncols=True)
+        self.bar = tqdm(
+            total=t_end,
+            dynamic_ncols=True,
+            bar_format="{l_bar}{bar}| t = {n:.3g}/{total:g} [{elapsed}<{remaining}"
+            "{postfix}]",
+        )
 
     def __call__(self, t: float, dt: float, steps: int) -> None:
         self.bar.n = min(t, self.bar.total)
