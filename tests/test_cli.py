@@ -56,24 +56,46 @@ def test_run_stores_trajectory(capsys, tmp_path):
     assert stored.bending_energy[-1][0] == pytest.approx(data["bending_energy"][0])
 
 
-@pytest.mark.parametrize(
-    ("text", "word"),
-    [
-        ("eps_a = 0.2\neps_h = 0.1\n[[filament]]\nbase = [0, 0]\nbu = 1\n", "eps_a"),
-        (
-            "[[filament]]\nbase = [0, 0]\nbu = 1\n[[filament]]\nbase = [0, 0]\nbu = 1\n",
-            "coincide",
-        ),
-        ("[[filament]]\nbase = [0, 0]\n", "bu"),
-        (
-            "[[filament]]\nbase = [0, 0]\nbu = 1\n[[filament]]\nbase = [0, 0.005]\nbu = 1\n",
-            "radii",
-        ),
-    ],
-)
-def test_bad_scene_file_one_line_exit_2(tmp_path, text, word):
-    path = tmp_path / "bad.toml"
+BASE = "[[filament]]\nbase = [0.0, -0.5]\nbu = 1\n\n"
+BAD_SCENES = {
+    "eps_a >= eps_h": ("eps_a = 0.2\neps_h = 0.1\n" + BASE, "eps_a"),
+    "coincident bases": (BASE + BASE, "coincide"),
+    "filament without bu": (BASE + "[[filament]]\nbase = [0.0, 0.5]\n", "bu"),
+    "bases within one radius": (
+        BASE + "[[filament]]\nbase = [0.0, -0.495]\nbu = 1\n",
+        "bases of filaments 1 and 2",
+    ),
+    "bases within two radii": (
+        BASE + "[[filament]]\nbase = [0.0, -0.485]\nbu = 1\n",
+        "radii",
+    ),
+    "string bu": ("[[filament]]\nbase = [0, 0]\nbu = '30'\n", "bu"),
+    "unknown repulsion key": (BASE + "[repulsion]\nk = 3\n", "['k']"),
+    "unknown top-level key": ("colour = 1\n" + BASE, "colour"),
+    "coupling not a bool": (BASE + "[hydrodynamics]\nbending_coupling = 1\n", "true"),
+    "ring and filaments": ("[ring]\nnum_filaments = 3\nbu = 1\n" + BASE, "either"),
+    "not TOML": ("[[filament]\n", "TOML"),
+}
+"""dict: case -> (scene file text, word the one-line error must contain)"""
+
+
+@pytest.mark.parametrize("case", list(BAD_SCENES))
+@pytest.mark.parametrize("command", ["run", "steady"])
+def test_bad_scene_file_one_line_exit_2(case, command, tmp_path, capsys):
+    text, word = BAD_SCENES[case]
+    path = tmp_path / "scene.toml"
     path.write_text(text)
+    extra = ["--t-end", "0.1"] if command == "run" else []
+    code, out, err = run_cli(capsys, command, path, "--grid-points", 16, *extra)
+    assert code == 2 and out == ""
+    assert err.count("\n") == 1 and "Traceback" not in err
+    assert word in err
+
+
+def test_bad_scene_in_a_real_process(tmp_path):
+    """The installed entry point, not only main(): one line, exit 2."""
+    path = tmp_path / "bad.toml"
+    path.write_text(BAD_SCENES["coincident bases"][0])
     proc = subprocess.run(
         [sys.executable, "-m", "bundling_pde.cli", "steady", str(path)],
         capture_output=True,
@@ -82,7 +104,7 @@ def test_bad_scene_file_one_line_exit_2(tmp_path, text, word):
     )
     assert proc.returncode == 2
     lines = proc.stderr.strip().splitlines()
-    assert len(lines) == 1 and word in lines[0]
+    assert len(lines) == 1 and "coincide" in lines[0]
     assert "Traceback" not in proc.stderr and proc.stdout == ""
 
 

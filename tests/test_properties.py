@@ -6,7 +6,11 @@ crash; through the command line the same cases print one line and exit non-zero.
 
 from __future__ import annotations
 
+import io
+import json
 import math
+from contextlib import redirect_stderr, redirect_stdout
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -154,27 +158,64 @@ def test_filament_tables_name_their_key(filaments):
         assert all("bu" in f and "base" in f for f in filaments)
 
 
-BASE = "[[filament]]\nbase = [0.0, -0.5]\nbu = 1\n\n"
-CLI_CASES = {
-    "eps_a >= eps_h": ("eps_a = 0.2\neps_h = 0.1\n" + BASE, "eps_a"),
-    "coincident bases": (BASE + BASE, "coincide"),
-    "filament without bu": (BASE + "[[filament]]\nbase = [0.0, 0.5]\n", "bu"),
-    "bases within one radius": (
-        BASE + "[[filament]]\nbase = [0.0, -0.495]\nbu = 1\n",
-        "bases of filaments 1 and 2",
-    ),
-}
+SCENE_TEXT = (Path(__file__).parents[1] / "scenes" / "two_filaments.toml").read_text()
+TOKENS = [
+    "nan", "inf", "-inf", "-1", "0", "1e400", "1e-300", "'x'", '"30"', "[1]",
+    "[0, 0]", "[0.0, 0.5, 1.0]", "true", "{}", "{ q = 4 }", "[[1, 2]]", "2024-01-01",
+]  # fmt: skip
+"""values a mutation may put after an `=`"""
+LINES = [
+    "[[filament]]", "[repulsion]", "[hydrodynamics]", "[ring]", "bu = 5",
+    "base = [0.3, 0.1]", "strength = 0", "q = 0.5", "num_filaments = 4",
+    "bending_coupling = false", "colour = 'red'", "[[filament]", "= 1", "\\xff",
+]  # fmt: skip
+"""lines a mutation may insert"""
 
 
-@pytest.mark.parametrize("case", list(CLI_CASES))
-@pytest.mark.parametrize("command", ["run", "steady"])
-def test_cli_bad_scene_one_line(case, command, tmp_path, capsys):
-    text, word = CLI_CASES[case]
-    path = tmp_path / "scene.toml"
-    path.write_text(text)
-    extra = ["--t-end", "0.1"] if command == "run" else []
-    code = main([command, str(path), "--grid-points", "16", *extra])
-    err = capsys.readouterr().err
-    assert code == 2
-    assert err.count("\n") == 1 and "Traceback" not in err
-    assert word in err
+@st.composite
+def mutated_scene_files(draw) -> str:
+    """The default scene file with 1-3 random line edits (valid TOML or not)."""
+    lines = SCENE_TEXT.splitlines()
+    for _ in range(draw(st.integers(1, 3))):
+        k = draw(st.integers(0, len(lines) - 1))
+        kind = draw(st.sampled_from(["value", "delete", "insert", "duplicate"]))
+        if kind == "value" and "=" in lines[k]:
+            key = lines[k].split("=")[0]
+            lines[k] = f"{key}= {draw(st.sampled_from(TOKENS))}"
+        elif kind == "delete":
+            del lines[k]
+        elif kind == "insert":
+            lines.insert(k, draw(st.sampled_from(LINES)))
+        else:
+            lines.insert(k, lines[k])
+        if not lines:
+            lines = [""]
+    return "\n".join(lines) + "\n"
+
+
+@settings(max_examples=40, deadline=None, suppress_health_check=list(HealthCheck))
+@given(mutated_scene_files(), st.sampled_from(["steady", "run", "continue"]))
+def test_cli_on_mutated_scene_files_never_tracebacks(tmp_path_factory, text, command):
+    """Random edits of a valid scene file: a JSON result, or one line and exit 2."""
+    path = tmp_path_factory.mktemp("mut") / "scene.toml"
+    path.write_text(text, encoding="utf-8", errors="surrogateescape")
+    extra = {
+        "steady": ["--t-max", "0.01", "--max-wall", "2"],
+        "run": ["--t-end", "0.01", "--max-wall", "2"],
+        "continue": ["--to", "0.2"],
+    }[command]
+    out, err = io.StringIO(), io.StringIO()
+    with redirect_stdout(out), redirect_stderr(err):
+        code = main([command, str(path), "--grid-points", "8", *extra])
+    assert "Traceback" not in err.getvalue()
+    assert code in (0, 1, 2, 3), (code, err.getvalue())
+    if code in (1, 2):
+        assert out.getvalue() == ""
+    if code != 0:
+        assert len(err.getvalue().strip().splitlines()) == 1, err.getvalue()
+    if code in (0, 3):
+        json.loads(out.getvalue(), parse_constant=_not_strict)  # strict JSON
+
+
+def _not_strict(name):
+    raise AssertionError(f"not strict JSON: {name}")
