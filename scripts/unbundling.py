@@ -109,8 +109,13 @@ def main(
     t_end: float = 5.0,
     reading: str = "ring",
     out: Path = OUT,
+    report=None,
 ) -> dict:
-    """Bundle, reverse, time both; draw the final shapes. Returns the times."""
+    """Bundle, reverse, time both; draw the final shapes. Returns the times.
+
+    `report(name, result)`, if given, is called as each case finishes (the whole
+    study takes minutes; the command line prints a line per case with it).
+    """
     if reading not in ("ring", "filament"):
         raise ValueError(f"reading must be 'ring' or 'filament', got {reading!r}")
     results = {}
@@ -147,10 +152,26 @@ def main(
             "distance_mixed": (float(rec[0, 2]), float(rec[-1, 2])),
             "final": unbundle.summary(),
         }
+        if report is not None:
+            report(name, results[name])
         ax = fig.add_subplot(1, len(cases), k + 1, projection="3d")
         plot_shapes_3d(unbundle.positions, ax, title=f"{name}: reversed {reversed_ids}")
     save_figure(fig, out / f"unbundling_{reading}.png")
     return results
+
+
+def print_case(name: str, r: dict) -> None:
+    """One line of the results of case `name`."""
+    w0, w1 = r["winding_mixed"]
+    print(
+        f"{name:20s} Bu_j = {r['bu_filament']:5.3g}: bundles in t = "
+        f"{r['t_bundle']:.3f} (at Bu_N = {r['bundled_at_bu_n']:g}), start "
+        f"{r['start_regime']}; reversed: winding {w0:.2f} -> {w1:.2f} pi, half "
+        f"way at t = {r['t_half']:.3f}, below 3 pi at t = {r['t_unbundle']:.3f}; "
+        f"distance {r['distance_mixed'][0]:.3f} -> {r['distance_mixed'][1]:.3f}, "
+        f"separated at t = {r['t_separate']:.3f}; final {r['final']['regime']}",
+        flush=True,
+    )
 
 
 if __name__ == "__main__":
@@ -158,13 +179,4 @@ if __name__ == "__main__":
     parser.add_argument("--grid-points", type=int, default=128)
     parser.add_argument("--reading", choices=["ring", "filament"], default="ring")
     args = parser.parse_args()
-    for name, r in main(args.grid_points, reading=args.reading).items():
-        w0, w1 = r["winding_mixed"]
-        print(
-            f"{name:20s} Bu_j = {r['bu_filament']:5.3g}: bundles in t = "
-            f"{r['t_bundle']:.3f} (at Bu_N = {r['bundled_at_bu_n']:g}), start "
-            f"{r['start_regime']}; reversed: winding {w0:.2f} -> {w1:.2f} pi, half "
-            f"way at t = {r['t_half']:.3f}, below 3 pi at t = {r['t_unbundle']:.3f}; "
-            f"distance {r['distance_mixed'][0]:.3f} -> {r['distance_mixed'][1]:.3f}, "
-            f"separated at t = {r['t_separate']:.3f}; final {r['final']['regime']}"
-        )
+    main(args.grid_points, reading=args.reading, report=print_case)
