@@ -101,7 +101,7 @@ def describe_state(positions: np.ndarray, bending_energy) -> dict:
     """The JSON-ready description of a state shared by every summary.
 
     Keys: ``tip`` ([x, y] at s = 1 per filament, units of h0), ``bending_energy``
-    (per filament), ``min_distance`` (units of h0), ``regime`` (see
+    (per filament), ``min_distance`` (units of h0; None for one filament), ``regime`` (see
     :func:`classify_regime`), ``winding`` (turn of each pair's separation from base
     to tip, units of pi, pairs in the order of :func:`windings`), ``grid_points``.
 
@@ -113,8 +113,13 @@ def describe_state(positions: np.ndarray, bending_energy) -> dict:
     return {
         "tip": [[float(x), float(y)] for x, y in tips],
         "bending_energy": [float(e) for e in bending_energy],
-        "min_distance": min_distance(positions),
+        "min_distance": _finite_or_none(min_distance(positions)),
         "regime": classify_regime(positions),
         "winding": [w / np.pi for w in windings(positions)],
         "grid_points": int(positions.shape[-1]),
     }
+
+
+def _finite_or_none(value: float) -> float | None:
+    """`value`, or None where it is not finite (strict JSON has no Infinity)."""
+    return float(value) if np.isfinite(value) else None
