@@ -9,12 +9,13 @@ by how far the in-plane separation :math:`\boldsymbol\Delta(s) = \mathbf{r}_i -
 \mathbf{r}_j` turns from base to tip (the winding angle :math:`\Phi`):
 
 - **bent** (weakly bent): :math:`|\Phi| < 3\pi/4`; the pair bends towards each other
-  but does not pass around (measured: :math:`0.32\pi` at Bu = 2, the end of the
-  weakly bent branch);
+  but does not pass around;
 - **crossing**: :math:`3\pi/4 \le |\Phi| < 3\pi`; the separation passes through
-  contact once and the filaments swap sides (measured: 1.16 to 1.35 :math:`\pi`);
-- **bundled**: :math:`|\Phi| \ge 3\pi`; helical wrapping after the crossing
-  (measured: 4.5 to 27 :math:`\pi`, depending on the repulsion).
+  contact once and the filaments swap sides;
+- **bundled**: :math:`|\Phi| \ge 3\pi`; helical wrapping after the crossing.
+
+The windings measured in each regime, which place these thresholds, are in the
+README (section "Regimes").
 
 The winding is used rather than a contact distance or length: a crossing held apart
 by a strong repulsion at small Bu sits at 0.1 h0 (ten radii), and a bundle held wide
@@ -25,6 +26,8 @@ is the most advanced over its pairs.
    :nosignatures:
 
    pair_distances
+   windings
+   describe_state
    min_distance
    winding_angle
    classify_regime
@@ -42,6 +45,9 @@ from __future__ import annotations
 
 import numpy as np
 
+from .interactions import pair_indices
+from .operators import clamped_free_operators
+
 REGIMES = ("bent", "crossing", "bundled")
 """tuple: the regimes in the order of increasing Bu"""
 SLOPE_LIMIT = 0.3
@@ -53,11 +59,9 @@ CONTACT_RADII = 2.0
 
 def pair_distances(positions: np.ndarray) -> dict[tuple[int, int], np.ndarray]:
     """In-plane distance d(s) of every pair (i, j), i < j (0-based)."""
-    nf = positions.shape[0]
     return {
-        (i, j): np.hypot(*(positions[i] - positions[j]))
-        for i in range(nf)
-        for j in range(i + 1, nf)
+        (int(i), int(j)): np.hypot(*(positions[i] - positions[j]))
+        for i, j in zip(*pair_indices(len(positions)), strict=True)
     }
 
 
@@ -75,6 +79,15 @@ def winding_angle(positions: np.ndarray, i: int = 0, j: int = 1) -> float:
     return float(angle[-1] - angle[0])
 
 
+def windings(positions: np.ndarray) -> list[float]:
+    """:func:`winding_angle` (radians) of every pair i < j, in the order of
+    :func:`~bundling_pde.interactions.pair_indices`."""
+    return [
+        winding_angle(positions, int(i), int(j))
+        for i, j in zip(*pair_indices(len(positions)), strict=True)
+    ]
+
+
 def classify_regime(
     positions: np.ndarray,
     *,
@@ -89,14 +102,11 @@ def classify_regime(
         bundle_winding (float): winding (radians) from which a pair is bundled
     """
     regime = 0
-    nf = positions.shape[0]
-    for i in range(nf):
-        for j in range(i + 1, nf):
-            wind = abs(winding_angle(positions, i, j))
-            if wind >= bundle_winding:
-                regime = 2
-            elif wind >= crossing_winding:
-                regime = max(regime, 1)
+    for wind in map(abs, windings(positions)):
+        if wind >= bundle_winding:
+            regime = 2
+        elif wind >= crossing_winding:
+            regime = max(regime, 1)
     return REGIMES[regime]
 
 
@@ -126,7 +136,7 @@ def validity(
             :data:`SLOPE_LIMIT`)
 
     Returns:
-        dict: ``max_slope``, ``min_distance_radii`` (inf for one filament),
+        dict: ``max_slope``, ``min_distance_radii`` (None for one filament),
         ``slope_limit``, ``within`` (bool) and ``verdict``, one of ``"within
         assumptions"``, ``"outside small-slope assumption"``, ``"filaments overlap"``
         or both of the last joined by ``"; "``.
@@ -153,8 +163,36 @@ def validity(
         problems.append("filaments overlap")
     return {
         "max_slope": slope,
-        "min_distance_radii": float(radii),
+        "min_distance_radii": _finite_or_none(radii),
         "slope_limit": float(slope_limit),
         "within": not problems,
         "verdict": "; ".join(problems) or "within assumptions",
     }
+
+
+def describe_state(positions: np.ndarray, bending_energy) -> dict:
+    """The JSON-ready description of a state shared by every summary.
+
+    Keys: ``tip`` ([x, y] at s = 1 per filament, units of h0), ``bending_energy``
+    (per filament), ``min_distance`` (units of h0; None for one filament), ``regime`` (see
+    :func:`classify_regime`), ``winding`` (turn of each pair's separation from base
+    to tip, units of pi, pairs in the order of :func:`windings`), ``grid_points``.
+
+    Args:
+        positions (:class:`numpy.ndarray`): every filament, shape (N, 2, n)
+        bending_energy: per filament
+    """
+    tips = clamped_free_operators(positions.shape[-1]).tip_value(positions)
+    return {
+        "tip": [[float(x), float(y)] for x, y in tips],
+        "bending_energy": [float(e) for e in bending_energy],
+        "min_distance": _finite_or_none(min_distance(positions)),
+        "regime": classify_regime(positions),
+        "winding": [w / np.pi for w in windings(positions)],
+        "grid_points": int(positions.shape[-1]),
+    }
+
+
+def _finite_or_none(value: float) -> float | None:
+    """`value`, or None where it is not finite (strict JSON has no Infinity)."""
+    return float(value) if np.isfinite(value) else None
