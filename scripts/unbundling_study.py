@@ -71,7 +71,7 @@ SETTINGS = {  # name: changes to BASE
     "Bu_N, k = 100": {"reading": "ring", "strength": 100.0},
     "horizon t = 20": {"t_end": 20.0},
 }
-WALL_LIMIT = 60.0  # seconds of wall time per run
+WALL_LIMIT = 120.0  # seconds of wall time per run
 PREPARE_BU = 60.0
 QUICK = {
     "settings": ("Bu_N = 40",),
@@ -156,26 +156,29 @@ def plot_study(results: dict, patterns, path: Path) -> None:
         sharey=True,
         layout="constrained",
     )
+    handles = {}
     for ax, pattern in zip(axes[0], patterns, strict=True):
         for k, (name, by) in enumerate(results.items()):
             rec = by.get(pattern, {}).get("series")
             if rec is None or len(rec) < 2:
                 continue
             keep = rec[:, 0] > 0
-            ax.plot(
+            (line,) = ax.plot(
                 rec[keep, 0],
                 rec[keep, 1],
                 color=COLORS[k % len(COLORS)],
-                ls="-" if k < len(COLORS) else "--",
-                lw=1,
-                label=name,
+                ls=("-", "--", ":")[(k // len(COLORS)) % 3],
+                lw=1.2 if k < len(COLORS) else 1.6,
             )
+            handles.setdefault(name, line)
         ax.axhline(SEPARATED, color="r", lw=0.8, ls=":")
         ax.set_xscale("log")
         ax.set_title(f"{pattern[4:]} reversed", fontsize=9)
         ax.set_xlabel("t / T_b after the reversal")
     axes[0, 0].set_ylabel("closest reversed / co-rotating distance / h0")
-    axes[0, -1].legend(fontsize=6, loc="upper left", bbox_to_anchor=(1.02, 1))
+    fig.legend(
+        list(handles.values()), list(handles), fontsize=7, loc="outside right center"
+    )
     fig.suptitle(
         "Fig. 12 study: N = 6 at Bu = +-40; red dotted: separated (0.2 h0)", fontsize=10
     )
@@ -222,6 +225,15 @@ def main(
     out = Path(out)
     out.mkdir(parents=True, exist_ok=True)
     plot_study(results, patterns, out / "unbundling_study.png")
+    np.savez(  # the distance series, to redraw without rerunning
+        out / "unbundling_study.npz",
+        **{
+            f"{name} | {p}": r["series"]
+            for name, by in results.items()
+            for p, r in by.items()
+            if isinstance(r, dict) and "series" in r
+        },
+    )
     plain = {
         name: {
             p: {k: v for k, v in r.items() if k != "series"}
