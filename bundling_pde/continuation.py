@@ -62,7 +62,7 @@ import numpy as np
 from scipy import sparse
 from scipy.sparse.linalg import eigs, spsolve
 
-from .diagnostics import describe_state
+from .diagnostics import describe_state, validity
 from .factory import DEFAULT_GRID_POINTS, make_pde
 from .model import BundlingPDE, make_grid
 from .operators import residual_target
@@ -357,8 +357,8 @@ class Branch:
 
     def row(self, i: int) -> dict[str, Any]:
         """Branch table row `i` (JSON-ready): ``bu``, ``bundling_numbers``, the keys
-        of :func:`~bundling_pde.diagnostics.describe_state`, ``eigenvalues`` and
-        ``stable``."""
+        of :func:`~bundling_pde.diagnostics.describe_state`, ``eigenvalues``,
+        ``stable`` and ``validity``."""
         fam = self.family
         state = fam.state(self.states[i])
         ev = self.eigenvalues[i]
@@ -370,6 +370,9 @@ class Branch:
             ),
             "eigenvalues": [[float(v.real), float(v.imag)] for v in ev],
             "stable": bool(ev[0].real < 0),
+            "validity": validity(
+                fam.positions(self.states[i]), fam.scene.eps_a, fam.scene.eps_h
+            ),
         }
 
     def table(self) -> list[dict[str, Any]]:

@@ -55,3 +55,15 @@ def test_bad_input():
         validity(np.zeros((2, 3)), 1e-3, 0.1)
     with pytest.raises(ValueError, match="slope_limit"):
         validity(pair(0.0), 1e-3, 0.1, slope_limit=-1)
+
+
+def test_continuation_rows_report_validity():
+    """Every branch point reported by the continuation carries the verdict: the
+    weakly bent pair up to Bu = 1 keeps small slopes, growing with Bu."""
+    from bundling_pde.continuation import continue_branch
+
+    branch = continue_branch(Scene.two_filaments(1.0), bu_max=1.0, grid_points=32)
+    rows = branch.table()
+    assert all(row["validity"]["within"] for row in rows)
+    slopes = [row["validity"]["max_slope"] for row in rows]
+    assert slopes[-1] > slopes[0] > 0
