@@ -371,7 +371,9 @@ def play(
         max_frames (int): largest number of movie frames
 
     Returns:
-        dict: JSON-ready: ``files`` written, ``times`` (first, last, number stored),
+        dict: JSON-ready: ``status`` of the run file (``"complete"``,
+        ``"interrupted"``, ``"partial"``), ``files`` written, ``times`` (first,
+        last, number stored),
         ``snapshot_times``, ``bending_energy_final`` (per filament),
         ``min_distance_final``, ``regime_final``, ``movie_frames`` and
         ``movie_seconds`` (wall time to write it)
@@ -412,6 +414,7 @@ def play(
     final = stored.positions[-1]
     result = {
         "run_file": str(source),
+        "status": stored.status,
         "out": str(out_dir),
         "files": {k: str(v) for k, v in files.items()},
         "times": {

@@ -57,6 +57,10 @@ def _attr(value) -> str:
 class RunFileTracker(TrackerBase):
     """py-pde tracker writing states into a run file, flushed and closed per state.
 
+    HDF5's own file locking is off for the writer (:class:`RunWriter`'s lock file
+    keeps writers apart), so a reader holding the file open, e.g. ``bundling-pde
+    play NAME.partial`` during the run, cannot make the run fail.
+
     Args:
         path: the HDF5 file (created by :meth:`initialize`, truncated)
         info (dict): attributes written first (scene, format, ...)
@@ -77,7 +81,7 @@ class RunFileTracker(TrackerBase):
         import h5py
         import pde
 
-        with h5py.File(self.path, "w") as f:
+        with h5py.File(self.path, "w", locking=False) as f:
             attrs = self.info | {
                 "status": "partial",
                 "package_version": pde.__version__,
@@ -107,7 +111,7 @@ class RunFileTracker(TrackerBase):
         """Append one state; the file is consistent again when this returns."""
         import h5py
 
-        with h5py.File(self.path, "a") as f:
+        with h5py.File(self.path, "a", locking=False) as f:
             k = self.count
             f["data"].resize(k + 1, axis=0)
             f["data"][k] = data
@@ -123,7 +127,7 @@ class RunFileTracker(TrackerBase):
 
         if status not in STATUSES:
             raise ValueError(f"status must be one of {STATUSES}, got {status!r}")
-        with h5py.File(self.path, "a") as f:
+        with h5py.File(self.path, "a", locking=False) as f:
             f.attrs["status"] = _attr(status)
             for key, value in extra.items():
                 f.attrs[key] = _attr(value)

@@ -109,6 +109,19 @@ def wait_for(path: Path, proc: subprocess.Popen, timeout: float = 30.0) -> None:
     time.sleep(1.0)  # some steps and stored states
 
 
+def open_while_written(path: Path, tries: int = 20):
+    """Open `path` for reading while a run writes it (retried: a read can meet a
+    state half written)."""
+    import h5py
+
+    for _ in range(tries - 1):
+        try:
+            return h5py.File(path, "r")
+        except OSError:
+            time.sleep(0.02)
+    return h5py.File(path, "r")
+
+
 # -- data is never lost --------------------------------------------------------------
 
 
@@ -161,7 +174,11 @@ def test_failed_run_keeps_earlier_file(tmp_path, scene, good_run, capsys):
 def test_signal_stops_run_cleanly(tmp_path, capsys, sig, status):
     out = tmp_path / "run.h5"
     proc = start_run(tmp_path, out)
-    wait_for(out.with_name("run.h5.partial"), proc)
+    partial = out.with_name("run.h5.partial")
+    wait_for(partial, proc)
+    with open_while_written(partial) as reader:  # a reader must not break the run
+        seen = len(reader["times"])
+        time.sleep(0.5)
     proc.send_signal(getattr(signal, sig))
     stdout, stderr = proc.communicate(timeout=30)
     assert proc.returncode == status, stderr
@@ -171,6 +188,7 @@ def test_signal_stops_run_cleanly(tmp_path, capsys, sig, status):
     assert 0 < summary["t"] < 50
     stored = load_run(out)
     assert stored.status == "interrupted"
+    assert len(stored.times) > seen >= 1  # it kept writing while being read
     assert stored.times[-1] == pytest.approx(summary["t"])  # the state reached
     assert stored.bending_energy[-1][0] == pytest.approx(summary["bending_energy"][0])
     stored.storage.close()
