@@ -40,8 +40,9 @@ class StepMonitor:
     """Watch a run step by step: stop requests, wall-time budget and progress.
 
     Args:
-        max_wall (float or None): wall-clock budget in seconds from the first step;
-            the run ends cleanly once it is used up
+        max_wall (float or None): wall-clock budget in seconds from :meth:`start`
+            (called by :func:`~bundling_pde.run.solve_scene` as the solve begins);
+            the run ends cleanly at the first step attempt after it is used up
         progress (callable or None): ``progress(t, dt, steps)``, called at most
             every `progress_every` seconds of wall time (e.g. to move a progress bar)
         progress_every (float): wall-time interval of the `progress` calls
@@ -86,6 +87,10 @@ class StepMonitor:
     def wall_time(self) -> float:
         """float: seconds since the first step (0 before it)"""
         return 0.0 if self._start is None else time.monotonic() - self._start
+
+    def start(self, t: float = 0.0) -> None:
+        """Start the wall clock (the first step attempt does it otherwise)."""
+        self._start, self._t_start = time.monotonic(), float(t)
 
     def request_stop(self, reason: str) -> None:
         """Ask the run to end at its next step (safe to call from a signal handler)."""

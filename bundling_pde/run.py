@@ -311,6 +311,7 @@ def solve_scene(
     with writer if writer is not None else contextlib.nullcontext():
         if writer is not None:
             tracker_list.append(writer.tracker(interval))
+        monitor.start()
         quiet = _QuietStop(monitor)
         logging.getLogger("pde.solvers.controller").addFilter(quiet)
         try:

@@ -440,3 +440,26 @@ def test_unknown_repulsion_key_named(tmp_path, capsys):
     code, _, err = call(capsys, "steady", path)
     assert code == 2
     one_line(err, "repulsion", "prefactor")
+
+
+def test_progress_moves_with_steps_and_slow_runs_say_so(caplog):
+    """Within one tracker interval (0.5) the progress callback sees many steps,
+    and a run that will take long logs one warning saying how long."""
+    from bundling_pde.interrupt import StepMonitor
+
+    seen = []
+    monitor = StepMonitor(
+        max_wall=1.0, progress=lambda t, dt, k: seen.append((t, k)), progress_every=0
+    )
+    monitor.notice_after = 0.3
+    run = solve_scene(Scene.two_filaments(1e4), 0.5, interval=0.5, monitor=monitor)
+    assert run.interrupted and run.stop_reason == "max_wall"
+    times, steps = np.array(seen).T
+    assert len(seen) > 20 and np.all(np.diff(steps) > 0) and times[-1] > times[0]
+    assert run.t < 0.5  # all of it before the first tracker interval
+    monitor = StepMonitor(max_wall=1.0)
+    monitor.notice_after = 0.3
+    with caplog.at_level("WARNING", logger="bundling_pde"):
+        solve_scene(Scene.two_filaments(1e4), 0.5, monitor=monitor)
+    notes = [r.getMessage() for r in caplog.records if "at this pace" in r.getMessage()]
+    assert len(notes) == 1 and "max_wall" in notes[0]
