@@ -5,6 +5,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 from conftest import slope
+from scipy import sparse
 
 from bundling_pde.operators import clamped_free_operators
 
@@ -89,3 +90,28 @@ def test_spectrum_real_positive_and_converging():
 def test_bad_grid_size():
     with pytest.raises(ValueError, match="grid_points"):
         clamped_free_operators(4)
+
+
+@pytest.mark.parametrize("n", [8, 9, 33, 128])
+def test_sparse_construction_equals_dense_reference(n):
+    """The sparse build gives exactly the matrices of the dense ghost extension."""
+    from bundling_pde.operators import CLOSURE_POINTS, _ghost_weights
+
+    h = 1.0 / n
+    ext = np.zeros((n + 4, n))
+    ext[2 : n + 2] = np.eye(n)
+    idx, w = _ghost_weights(n, "clamped", CLOSURE_POINTS)
+    ext[1, idx], ext[0, idx] = w[0, 1:], w[1, 1:]
+    idx, w = _ghost_weights(n, "free", CLOSURE_POINTS)
+    ext[n + 2, idx], ext[n + 3, idx] = w[0, 1:], w[1, 1:]
+    s4 = sparse.diags(np.array([1.0, -4, 6, -4, 1]) / h**4, range(5), shape=(n, n + 4))
+    s2 = sparse.diags(np.array([1.0, -2, 1]) / h**2, range(1, 4), shape=(n, n + 4))
+    d4, d2 = np.asarray(s4 @ ext), np.asarray(s2 @ ext)
+    d4[np.abs(d4) < 1e-12 * np.abs(d4).max()] = 0.0
+    ops = clamped_free_operators(n)
+    np.testing.assert_array_equal(ops.d4.toarray(), d4)
+    np.testing.assert_array_equal(ops.d2.toarray(), d2)
+    for k in range(7):  # bands: column k is the diagonal k - 3
+        diag = np.diagonal(d4, k - 3)
+        rows = np.arange(max(0, 3 - k), max(0, 3 - k) + len(diag))
+        np.testing.assert_array_equal(ops.d4_bands[rows, k], diag)
