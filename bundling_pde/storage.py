@@ -433,9 +433,13 @@ def load_run(path: str | Path) -> StoredRun:
         eq = make_pde(scene, reduce=bool(info.get("reduced")))
         times = np.array(storage.times[:count], dtype=float)
         positions = np.array([eq.filament_positions(storage[i]) for i in range(count)])
-    except OSError as err:
+    except ValueError as err:
+        if str(err).startswith("run file"):
+            raise
+        raise ValueError(f"run file {path} is damaged: {err}") from None
+    except (OSError, KeyError, IndexError, TypeError, RuntimeError) as err:
         raise ValueError(
-            f"run file {path} is damaged or truncated (HDF5: {err})"
+            f"run file {path} is damaged or truncated ({type(err).__name__}: {err})"
         ) from None
     if count:  # drop states that were not finished (non-finite or out of order)
         ok = np.isfinite(times) & np.all(np.isfinite(positions), axis=(1, 2, 3))

@@ -248,6 +248,13 @@ def test_bad_run_files_for_play(tmp_path, good_run, capsys):
     with h5py.File(tmp_path / "foreign.h5", "w") as f:
         f["times"] = [0.0]
         f["data"] = np.zeros((1, 4, 16))
+    for name, key, value in [
+        ("bad_scene.h5", "scene", json.dumps({"filament": []})),
+        ("bad_fields.h5", "field_attributes", "not json"),
+    ]:
+        shutil.copy(good_run, tmp_path / name)
+        with h5py.File(tmp_path / name, "a") as f:
+            f.attrs[key] = value
     (tmp_path / "folder.h5").mkdir()
     (tmp_path / "empty.h5").write_bytes(b"")
     before = digest(tmp_path)
@@ -255,6 +262,8 @@ def test_bad_run_files_for_play(tmp_path, good_run, capsys):
         ("truncated.h5", "damaged or truncated"),
         ("text.h5", "not an HDF5 file"),
         ("foreign.h5", "not written by bundling_pde"),
+        ("bad_scene.h5", "damaged: filament"),
+        ("bad_fields.h5", "damaged"),
         ("folder.h5", "is a folder"),
         ("empty.h5", "not an HDF5 file"),
         ("missing.h5", "does not exist"),
