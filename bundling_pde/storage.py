@@ -443,8 +443,9 @@ def load_run(path: str | Path) -> StoredRun:
         ) from None
     if count:  # drop states that were not finished (non-finite or out of order)
         ok = np.isfinite(times) & np.all(np.isfinite(positions), axis=(1, 2, 3))
-        keep = np.flatnonzero(~ok)
-        count = int(keep[0]) if keep.size else count
+        ok[1:] &= np.diff(times) > 0
+        bad = np.flatnonzero(~ok)
+        count = int(bad[0]) if bad.size else count
         times, positions = times[:count], positions[:count]
     n = int(storage.data.shape[-1])
     positions = positions.reshape(count, scene.num_filaments, 2, n)

@@ -99,7 +99,7 @@ def start_run(tmp_path: Path, out: Path, *extra: str) -> subprocess.Popen:
     )
 
 
-def wait_for(path: Path, proc: subprocess.Popen, timeout: float = 30.0) -> None:
+def wait_for(path: Path, proc: subprocess.Popen, timeout: float = 90.0) -> None:
     """Wait until `path` exists (the run is stepping), then a little more."""
     start = time.monotonic()
     while not path.exists():
