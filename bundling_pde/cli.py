@@ -131,6 +131,22 @@ def build_parser() -> argparse.ArgumentParser:
     p_play.add_argument("run_file", help="HDF5 file written by `bundling-pde run`")
     p_play.add_argument("--out", default=None, help="folder for the pictures")
     p_play.add_argument("--movie", action="store_true", help="also write a movie")
+    p_play.add_argument(
+        "--html",
+        nargs="?",
+        const="",
+        default=None,
+        metavar="PATH",
+        help="also write an interactive 3D page (default: view.html in the folder)",
+    )
+    p_play.add_argument(
+        "--vtk",
+        nargs="?",
+        const="",
+        default=None,
+        metavar="DIR",
+        help="also write a ParaView time series, .vtp + .pvd (default: vtk/ in it)",
+    )
     return parser
 
 
@@ -189,7 +205,12 @@ def _cmd_continue(args) -> dict:
 def _cmd_play(args) -> dict:
     from .playback import cli_play
 
-    return cli_play(args)
+    result = cli_play(args)
+    if args.html is not None or args.vtk is not None:
+        from .html_view import cli_views
+
+        result = cli_views(args, result)
+    return result
 
 
 COMMANDS = {

@@ -36,6 +36,7 @@ from typing import Any
 import numpy as np
 
 from .diagnostics import classify_regime, min_distance, pair_distances
+from .html_view import plot_run_3d, write_html  # noqa: F401  (interactive 3D view)
 from .plotting import (
     COLORS,
     plot_bending_energy,

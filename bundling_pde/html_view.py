@@ -1,0 +1,553 @@
+r"""An interactive 3D view of a run: a plotly figure and a self-contained HTML page.
+
+The filaments are drawn as curves :math:`(\epsilon_h x, \epsilon_h y, s)` in units of
+the filament length :math:`L` (positions are stored in units of :math:`h_0 =
+\epsilon_h L`), so the picture is in true proportions: with :math:`\epsilon_h = 0.1`
+the bases stand a tenth of a length apart. A button stretches the transverse axes
+(the axis titles then say by how much). A time slider and a play button step through
+the stored states; a second panel shows the bending energy
+
+.. math::
+    \bar E_b(t) = \int_0^1 |\partial_s^2 \mathbf{r}|^2 \, ds
+
+of each filament against time, with a marker at the time shown. Each filament has its
+colour and a name with its Bundling number; reversed filaments (negative Bu) are
+drawn dashed and named so. The scene's parameters are in the title.
+
+A page holds at most `max_frames` states and at most :data:`MAX_FRAME_POINTS`
+positions (frames times filaments times grid points); a longer run is decimated in
+time, its frames spread evenly in the accumulated change of shape (like the movie,
+:func:`bundling_pde.playback.write_movie`) so fast early motion is not skipped, and
+the page says how many of the stored states it shows.
+
+The page embeds plotly.js (``include_plotlyjs=True``) and fetches nothing from a
+network. Its address may choose the first state shown and the stretched view:
+``view.html#frame=12&stretch=1``.
+
+Command line::
+
+    bundling-pde play run.h5 --html              # run_play/view.html
+    bundling-pde play run.h5 --html page.html
+
+.. autosummary::
+   :nosignatures:
+
+   plot_run_3d
+   write_html
+   html_frame_indices
+"""
+
+from __future__ import annotations
+
+import json
+import logging
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+import plotly.graph_objects as go
+
+from .plotting import COLORS as _MPL_COLORS
+from .scene import Scene
+from .storage import StoredRun
+
+MAX_FRAMES = 240
+"""int: default largest number of states (frames) in a page"""
+MAX_FRAME_POINTS = 250_000
+"""int: largest frames x filaments x grid points in a page (about 2.7 MB of data)"""
+
+TRUE_CAMERA = {"eye": {"x": 1.15, "y": 1.15, "z": 0.5}}
+"""dict: plotly camera of the view in true proportions"""
+STRETCHED_CAMERA = {"eye": {"x": 1.55, "y": 1.55, "z": 0.75}}
+"""dict: plotly camera of the view with stretched transverse axes"""
+
+_logger = logging.getLogger(__name__)
+
+
+def _colors() -> list[str]:
+    """The filament colours of :mod:`bundling_pde.plotting`, as hex strings."""
+    from matplotlib.colors import to_hex
+
+    return [to_hex(c) for c in _MPL_COLORS]
+
+
+@dataclass
+class _Trajectory:
+    """What the view needs of a run: scene, times (T,), positions (T, N, 2, n)."""
+
+    scene: Scene
+    times: np.ndarray
+    positions: np.ndarray
+    source: str | None = None
+
+    @property
+    def bending_energy(self) -> np.ndarray:
+        from .model import bending_energy
+
+        return np.array([bending_energy(p, self.scene.bases) for p in self.positions])
+
+
+def _trajectory(run) -> _Trajectory:
+    """A path, a :class:`~bundling_pde.storage.StoredRun` or (scene, times, positions)."""
+    if isinstance(run, tuple):
+        if len(run) != 3 or not isinstance(run[0], Scene):
+            raise TypeError(
+                "run must be a run file, a StoredRun or a tuple (scene, times, "
+                f"positions), got a tuple of {len(run)} items"
+            )
+        scene, times, positions = run
+        times = np.asarray(times, dtype=float)
+        positions = np.asarray(positions, dtype=float)
+        nf = scene.num_filaments
+        if positions.ndim != 4 or positions.shape[1:3] != (nf, 2):
+            raise ValueError(
+                f"positions must have shape (times, {nf}, 2, n), got {positions.shape}"
+            )
+        if times.shape != (len(positions),) or len(times) == 0:
+            raise ValueError(
+                f"times must have one entry per stored state ({len(positions)}), got "
+                f"shape {times.shape}"
+            )
+        return _Trajectory(scene, times, positions)
+    from .playback import open_run
+
+    opened = not isinstance(run, StoredRun)
+    stored = open_run(run)
+    source = str(stored.storage.filename)
+    if opened:
+        stored.storage.close()  # positions are in memory
+    return _Trajectory(stored.scene, stored.times, stored.positions, source)
+
+
+def html_frame_indices(
+    num_states: int, num_filaments: int, grid_points: int, max_frames: int
+) -> int:
+    """Number of frames a page holds: every state unless that is too many.
+
+    The rule: ``min(num_states, max_frames, MAX_FRAME_POINTS // (num_filaments *
+    grid_points))`` and at least two (first and last state) when there are two.
+    """
+    if not (isinstance(max_frames, int | np.integer) and max_frames >= 2):
+        raise ValueError(f"max_frames must be an integer >= 2, got {max_frames}")
+    budget = max(2, MAX_FRAME_POINTS // (num_filaments * grid_points))
+    return int(min(num_states, max_frames, budget))
+
+
+def _frames(traj: _Trajectory, count: int) -> np.ndarray:
+    """Indices of the states shown, spread in the change of shape (playback's rule)."""
+    from .playback import _frame_indices
+
+    shim = StoredRun(traj.scene, None, traj.times, traj.positions, None)
+    return _frame_indices(shim, count, "change")
+
+
+def _title(scene: Scene, traj: _Trajectory) -> str:
+    bu = ", ".join(f"{b:g}" for b in scene.bundling_number)
+    if scene.repulsion_active:
+        rep = f"repulsion k = {scene.repulsion.strength:g}, q = {scene.repulsion.q:g}"
+    else:
+        rep = "no repulsion"
+    coupling = "" if scene.bending_coupling else ", no bending coupling"
+    n = traj.positions.shape[-1]
+    return (
+        f"{scene.num_filaments} filaments, Bu = ({bu}), ε<sub>a</sub> = "
+        f"{scene.eps_a:g}, ε<sub>h</sub> = {scene.eps_h:g}, {rep}{coupling}; "
+        f"n = {n}, t = {traj.times[0]:g} to {traj.times[-1]:g} T<sub>b</sub>"
+    )
+
+
+def _filament_name(k: int, bu: float) -> str:
+    name = f"filament {k + 1}, Bu = {bu:g}"
+    return f"{name} (reversed)" if bu < 0 else name
+
+
+def plot_run_3d(
+    run,
+    *,
+    max_frames: int = MAX_FRAMES,
+    stretched: bool = False,
+) -> go.Figure:
+    """The interactive figure of a run: filaments in 3D, E_b(t), slider and play.
+
+    Args:
+        run: a run file written by ``bundling-pde run`` or ``solve_scene``, a
+            :class:`~bundling_pde.storage.StoredRun`, or a tuple ``(scene, times,
+            positions)`` with positions of shape (times, N, 2, n) in units of h0
+        max_frames (int): largest number of states shown (see
+            :func:`html_frame_indices` for the rule)
+        stretched (bool): start with the transverse axes stretched
+
+    Returns:
+        :class:`plotly.graph_objects.Figure`: with one frame per state shown,
+        named by its index among them; ``fig.layout.meta`` holds the stored
+        indices shown (``frame_indices``) and the stretch factor (``stretch``)
+    """
+    traj = _trajectory(run)
+    scene = traj.scene
+    eps_h = scene.eps_h
+    num, nf, _, n = traj.positions.shape
+    picks = _frames(traj, html_frame_indices(num, nf, n, max_frames))
+    if len(picks) < num:
+        _logger.info("html view: %d of %d stored states shown", len(picks), num)
+    pos = (traj.positions * eps_h).astype(np.float32)  # units of L
+    s = ((np.arange(n) + 0.5) / n).astype(np.float32)
+    energy = traj.bending_energy
+    times = traj.times
+    bus = scene.bundling_number
+    COLORS = _colors()
+    positive = times[times > 0]  # a log time axis when they span over a decade
+    log_time = bool(len(positive) > 1 and positive[0] < positive[-1] / 10)
+
+    fig = go.Figure()
+    first = pos[picks[0]]
+    for k in range(nf):  # traces 0..nf-1: the filaments (updated by frames)
+        color = COLORS[k % len(COLORS)]
+        fig.add_trace(
+            go.Scatter3d(
+                x=first[k, 0],
+                y=first[k, 1],
+                z=s,
+                mode="lines",
+                line={
+                    "color": color,
+                    "width": 6,
+                    "dash": "dash" if bus[k] < 0 else "solid",
+                },
+                name=_filament_name(k, bus[k]),
+                legendgroup=str(k),
+                hovertemplate="s = %{z:.3f} L<br>x = %{x:.4f} L<br>y = %{y:.4f} L",
+                scene="scene",
+            )
+        )
+    nt = len(picks)
+    marker_trace = nf  # trace nf: the energy markers at the time shown
+    fig.add_trace(
+        go.Scatter(
+            x=np.full(nf, times[picks[0]]),
+            y=energy[picks[0]],
+            mode="markers",
+            marker={
+                "color": [COLORS[k % len(COLORS)] for k in range(nf)],
+                "size": 11,
+                "line": {"color": "black", "width": 1},
+            },
+            name="time shown",
+            showlegend=False,
+            hovertemplate="t = %{x:.4g} T_b<br>E_b = %{y:.4g}",
+            xaxis="x",
+            yaxis="y",
+        )
+    )
+    for k in range(nf):  # static: the clamped bases, the energy curves
+        color = COLORS[k % len(COLORS)]
+        fig.add_trace(
+            go.Scatter3d(
+                x=[scene.bases[k, 0] * eps_h],
+                y=[scene.bases[k, 1] * eps_h],
+                z=[0.0],
+                mode="markers",
+                marker={
+                    "color": color,
+                    "size": 4,
+                    "symbol": "x" if bus[k] < 0 else "circle",
+                },
+                legendgroup=str(k),
+                showlegend=False,
+                name=f"base {k + 1}",
+                scene="scene",
+            )
+        )
+        fig.add_trace(
+            go.Scatter(
+                x=times[times > 0] if log_time else times,
+                y=energy[times > 0, k] if log_time else energy[:, k],
+                mode="lines",
+                line={"color": color, "dash": "dash" if bus[k] < 0 else "solid"},
+                legendgroup=str(k),
+                showlegend=False,
+                name=f"E_b, filament {k + 1}",
+                xaxis="x",
+                yaxis="y",
+            )
+        )
+
+    frames = []
+    for m, i in enumerate(picks):
+        data = [go.Scatter3d(x=pos[i, k, 0], y=pos[i, k, 1]) for k in range(nf)]
+        data.append(go.Scatter(x=np.full(nf, times[i]), y=energy[i]))
+        frames.append(
+            go.Frame(data=data, traces=[*range(nf), marker_trace], name=str(m))
+        )
+    fig.frames = frames
+
+    # axes: fixed limits holding every state, z = s in [0, 1]
+    from .playback import _limits
+
+    (x0, x1), (y0, y1) = (map(float, lim) for lim in _limits(pos))
+    width = x1 - x0
+    stretch = 1.0 / width
+    true_view = {
+        "scene.aspectmode": "manual",
+        "scene.aspectratio": {"x": width, "y": width, "z": 1.0},
+        "scene.xaxis.title.text": "x / L",
+        "scene.yaxis.title.text": "y / L",
+        "annotations[0].text": "true proportions",
+        "scene.camera": TRUE_CAMERA,
+    }
+    label = f"stretched ×{stretch:.3g}"
+    stretched_view = {
+        "scene.aspectmode": "manual",
+        "scene.aspectratio": {"x": 1.0, "y": 1.0, "z": 1.0},
+        "scene.xaxis.title.text": f"x / L ({label})",
+        "scene.yaxis.title.text": f"y / L ({label})",
+        "annotations[0].text": f"x, y {label}",
+        "scene.camera": STRETCHED_CAMERA,
+    }
+    note = (
+        f"showing {nt} of {num} stored states<br>(decimated in time, spread in the "
+        "change of shape)"
+        if nt < num
+        else f"all {num} stored states"
+    )
+    slider_steps = [
+        {
+            "method": "animate",
+            "label": f"{times[i]:.3g}",
+            "args": [
+                [str(m)],
+                {
+                    "mode": "immediate",
+                    "frame": {"duration": 0, "redraw": True},
+                    "transition": {"duration": 0},
+                },
+            ],
+        }
+        for m, i in enumerate(picks)
+    ]
+    play = [
+        None,
+        {
+            "frame": {"duration": 80, "redraw": True},
+            "fromcurrent": True,
+            "transition": {"duration": 0},
+        },
+    ]
+    pause = [
+        [None],
+        {
+            "mode": "immediate",
+            "frame": {"duration": 0, "redraw": False},
+            "transition": {"duration": 0},
+        },
+    ]
+    fig.update_layout(
+        title={"text": _title(scene, traj), "font": {"size": 14}, "x": 0.02},
+        scene={
+            "domain": {"x": [0.0, 0.56], "y": [0.0, 1.0]},
+            "xaxis": {"range": [x0, x1], "title": {"text": "x / L"}},
+            "yaxis": {"range": [y0, y1], "title": {"text": "y / L"}},
+            "zaxis": {"range": [0.0, 1.0], "title": {"text": "s / L"}},
+            "aspectmode": "manual",
+            "aspectratio": {"x": width, "y": width, "z": 1.0},
+            "camera": TRUE_CAMERA,
+        },
+        xaxis={
+            "domain": [0.64, 1.0],
+            "anchor": "y",
+            "title": {"text": "t / T_b"},
+            "type": "log" if log_time else "linear",
+        },
+        yaxis={
+            "domain": [0.5, 0.95],
+            "anchor": "x",
+            "title": {"text": "bending energy E_b"},
+        },
+        legend={"x": 0.64, "y": 0.2, "xanchor": "left", "yanchor": "top"},
+        annotations=[
+            {
+                "text": "true proportions",
+                "x": 0.0,
+                "y": 0.9,
+                "xref": "paper",
+                "yref": "paper",
+                "showarrow": False,
+                "xanchor": "left",
+                "font": {"size": 12},
+            },
+            {
+                "text": f"x, y, s in units of the length L;<br>{note}",
+                "x": 0.64,
+                "y": 0.3,
+                "xref": "paper",
+                "yref": "paper",
+                "showarrow": False,
+                "xanchor": "left",
+                "align": "left",
+                "font": {"size": 11},
+            },
+        ],
+        updatemenus=[
+            {
+                "type": "buttons",
+                "direction": "left",
+                "x": 0.0,
+                "y": 0.0,
+                "xanchor": "left",
+                "yanchor": "top",
+                "pad": {"t": 50, "r": 10},
+                "showactive": False,
+                "buttons": [
+                    {"label": "▶ play", "method": "animate", "args": play},
+                    {"label": "❚❚ pause", "method": "animate", "args": pause},
+                ],
+            },
+            {
+                "type": "buttons",
+                "direction": "left",
+                "x": 0.0,
+                "y": 0.96,
+                "xanchor": "left",
+                "yanchor": "top",
+                "active": 1 if stretched else 0,
+                "buttons": [
+                    {
+                        "label": "true proportions",
+                        "method": "relayout",
+                        "args": [true_view],
+                    },
+                    {
+                        "label": "stretch x, y",
+                        "method": "relayout",
+                        "args": [stretched_view],
+                    },
+                ],
+            },
+        ],
+        sliders=[
+            {
+                "active": 0,
+                "steps": slider_steps,
+                "x": 0.2,
+                "len": 0.8,
+                "y": 0.0,
+                "yanchor": "top",
+                "pad": {"t": 40},
+                "currentvalue": {"prefix": "t / T_b = ", "font": {"size": 13}},
+            }
+        ],
+        meta={
+            "frame_indices": [int(i) for i in picks],
+            "stretch": stretch,
+            "stored_states": int(num),
+            "views": {"true": true_view, "stretched": stretched_view},
+        },
+        margin={"l": 10, "r": 20, "t": 60, "b": 20},
+        width=None,
+        height=None,
+    )
+    if stretched:
+        fig.update_layout(
+            scene_aspectratio=stretched_view["scene.aspectratio"],
+            scene_xaxis_title_text=stretched_view["scene.xaxis.title.text"],
+            scene_yaxis_title_text=stretched_view["scene.yaxis.title.text"],
+        )
+        fig.layout.annotations[0].text = stretched_view["annotations[0].text"]
+    return fig
+
+
+_HASH_SCRIPT = """
+var gd = document.getElementById('{plot_id}');
+var views = %s;
+var q = location.hash.slice(1) + '&' + location.search.slice(1);
+var mf = /(?:^|&)frame=(\\d+)/.exec(q), ms = /(?:^|&)stretch=1/.exec(q);
+var done = function () { document.body.setAttribute('data-ready', '1'); };
+var start = Promise.resolve();
+if (ms) { start = start.then(function () { return Plotly.relayout(gd, views.stretched); }); }
+if (mf) {
+  var k = Math.min(+mf[1], gd._transitionData._frames.length - 1);
+  start = start.then(function () {
+    return Plotly.animate(gd, [String(k)], {mode: 'immediate',
+      frame: {duration: 0, redraw: true}, transition: {duration: 0}});
+  }).then(function () { return Plotly.relayout(gd, {'sliders[0].active': k}); });
+}
+start.then(done, done);
+"""
+
+
+def write_html(
+    run,
+    path: str | Path,
+    *,
+    max_frames: int = MAX_FRAMES,
+    stretched: bool = False,
+) -> Path:
+    """Write the figure of :func:`plot_run_3d` as one self-contained HTML page.
+
+    The page embeds plotly.js and loads nothing from a network. Its address may
+    pick the first state shown and the stretched view, ``PAGE#frame=K&stretch=1``
+    (K counts the frames of the page, from 0); once that is drawn the page's body
+    has the attribute ``data-ready="1"``.
+
+    Args:
+        run: see :func:`plot_run_3d`
+        path: the HTML file (folders created)
+        max_frames (int): largest number of states shown
+        stretched (bool): start with the transverse axes stretched
+
+    Returns:
+        :class:`~pathlib.Path`: the file written
+    """
+    fig = plot_run_3d(run, max_frames=max_frames, stretched=stretched)
+    return write_figure_html(fig, path)
+
+
+def write_figure_html(fig: go.Figure, path: str | Path) -> Path:
+    """Write a figure of :func:`plot_run_3d` to `path` (see :func:`write_html`)."""
+    path = Path(path)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    views = json.dumps(fig.layout.meta["views"], ensure_ascii=False)
+    fig.write_html(
+        path,
+        include_plotlyjs=True,
+        include_mathjax=False,
+        full_html=True,
+        auto_play=False,
+        post_script=_HASH_SCRIPT % views,
+        config={"displaylogo": False, "responsive": True},
+        default_width="100%",
+        default_height="100vh",
+    )
+    return path
+
+
+def cli_views(args, result: dict) -> dict:
+    """``bundling-pde play --html [PATH] --vtk [DIR]``: add the page and the files.
+
+    `args.html` and `args.vtk` are `None` (not asked for), ``""`` (the default
+    places ``view.html`` and ``vtk/`` in the play folder ``result["out"]``) or a
+    path. Returns `result` with the files added and ``html_frames`` (states in the
+    page), ``html_seconds``, ``html_bytes`` and ``vtk_files`` (``.vtp`` written).
+    """
+    import time
+
+    from .vtk_export import write_vtk
+
+    out = Path(result["out"])
+    traj = _trajectory(args.run_file)
+    run = (traj.scene, traj.times, traj.positions)
+    files = dict(result["files"])
+    extra = {}
+    if args.html is not None:
+        start = time.perf_counter()
+        fig = plot_run_3d(run)
+        page = write_figure_html(fig, args.html or out / "view.html")
+        extra["html_seconds"] = round(time.perf_counter() - start, 3)
+        extra["html_frames"] = len(fig.layout.meta["frame_indices"])
+        extra["html_bytes"] = page.stat().st_size
+        files["html"] = str(page)
+    if args.vtk is not None:
+        name = Path(args.run_file).stem
+        pvd = write_vtk(run, args.vtk or out / "vtk", name=name)
+        files["vtk"] = str(pvd)
+        extra["vtk_files"] = len(traj.times)
+    return result | {"files": files} | extra
