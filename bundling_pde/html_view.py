@@ -293,6 +293,7 @@ def plot_run_3d(
         "scene.yaxis.title.text": "y / L",
         "annotations[0].text": "true proportions",
         "scene.camera": TRUE_CAMERA,
+        "updatemenus[1].active": 0,
     }
     label = f"stretched ×{stretch:.3g}"
     stretched_view = {
@@ -302,6 +303,7 @@ def plot_run_3d(
         "scene.yaxis.title.text": f"y / L ({label})",
         "annotations[0].text": f"x, y {label}",
         "scene.camera": STRETCHED_CAMERA,
+        "updatemenus[1].active": 1,
     }
     note = (
         f"showing {nt} of {num} stored states<br>(decimated in time, spread in the "
@@ -368,6 +370,7 @@ def plot_run_3d(
                 "text": "true proportions",
                 "x": 0.0,
                 "y": 0.9,
+                "yanchor": "top",
                 "xref": "paper",
                 "yref": "paper",
                 "showarrow": False,
@@ -405,7 +408,7 @@ def plot_run_3d(
                 "type": "buttons",
                 "direction": "left",
                 "x": 0.0,
-                "y": 0.96,
+                "y": 1.0,
                 "xanchor": "left",
                 "yanchor": "top",
                 "active": 1 if stretched else 0,
