@@ -39,6 +39,7 @@ Command line::
 
 from __future__ import annotations
 
+import base64
 import json
 import logging
 from dataclasses import dataclass
@@ -182,7 +183,16 @@ def plot_run_3d(
         named by its index among them; ``fig.layout.meta`` holds the stored
         indices shown (``frame_indices``) and the stretch factor (``stretch``)
     """
-    traj = _trajectory(run)
+    fig, frames = _figure(_trajectory(run), max_frames, stretched)
+    fig.frames = frames
+    return fig
+
+
+def _figure(
+    traj: _Trajectory, max_frames: int, stretched: bool
+) -> tuple[go.Figure, list[dict]]:
+    """The figure of :func:`plot_run_3d` without its frames, and the frames (dicts
+    of float32 arrays, left unvalidated so a page is written fast)."""
     scene = traj.scene
     eps_h = scene.eps_h
     num, nf, _, n = traj.positions.shape
@@ -273,12 +283,20 @@ def plot_run_3d(
 
     frames = []
     for m, i in enumerate(picks):
-        data = [go.Scatter3d(x=pos[i, k, 0], y=pos[i, k, 1]) for k in range(nf)]
-        data.append(go.Scatter(x=np.full(nf, times[i]), y=energy[i]))
-        frames.append(
-            go.Frame(data=data, traces=[*range(nf), marker_trace], name=str(m))
+        data = [
+            {"type": "scatter3d", "x": pos[i, k, 0], "y": pos[i, k, 1]}
+            for k in range(nf)
+        ]
+        data.append(
+            {
+                "type": "scatter",
+                "x": np.full(nf, times[i], dtype=np.float32),
+                "y": energy[i].astype(np.float32),
+            }
         )
-    fig.frames = frames
+        frames.append(
+            {"data": data, "traces": [*range(nf), marker_trace], "name": str(m)}
+        )
 
     # axes: fixed limits holding every state, z = s in [0, 1]
     from .playback import _limits
@@ -455,7 +473,8 @@ def plot_run_3d(
             scene_yaxis_title_text=stretched_view["scene.yaxis.title.text"],
         )
         fig.layout.annotations[0].text = stretched_view["annotations[0].text"]
-    return fig
+        fig.layout.scene.camera = STRETCHED_CAMERA
+    return fig, frames
 
 
 _HASH_SCRIPT = """
@@ -500,17 +519,38 @@ def write_html(
     Returns:
         :class:`~pathlib.Path`: the file written
     """
-    fig = plot_run_3d(run, max_frames=max_frames, stretched=stretched)
-    return write_figure_html(fig, path)
+    fig, frames = _figure(_trajectory(run), max_frames, stretched)
+    return _write(fig, frames, path)
 
 
-def write_figure_html(fig: go.Figure, path: str | Path) -> Path:
-    """Write a figure of :func:`plot_run_3d` to `path` (see :func:`write_html`)."""
+def _typed_array(values: np.ndarray) -> dict:
+    """`values` as a plotly.js typed array (float32, base64): 4 bytes a number."""
+    data = np.ascontiguousarray(values, dtype="<f4").tobytes()
+    return {"dtype": "f4", "bdata": base64.b64encode(data).decode("ascii")}
+
+
+def _write(fig: go.Figure, frames: list[dict], path: str | Path) -> Path:
+    """Write `fig` with `frames` (see :func:`_figure`) as the page `path`."""
+    import plotly.io as pio
+
     path = Path(path)
     path.parent.mkdir(parents=True, exist_ok=True)
     views = json.dumps(fig.layout.meta["views"], ensure_ascii=False)
-    fig.write_html(
+    page = fig.to_dict()
+    page["frames"] = [
+        frame
+        | {
+            "data": [
+                trace | {"x": _typed_array(trace["x"]), "y": _typed_array(trace["y"])}
+                for trace in frame["data"]
+            ]
+        }
+        for frame in frames
+    ]
+    pio.write_html(
+        page,
         path,
+        validate=False,
         include_plotlyjs=True,
         include_mathjax=False,
         full_html=True,
@@ -542,8 +582,8 @@ def cli_views(args, result: dict) -> dict:
     extra = {}
     if args.html is not None:
         start = time.perf_counter()
-        fig = plot_run_3d(run)
-        page = write_figure_html(fig, args.html or out / "view.html")
+        fig, frames = _figure(traj, MAX_FRAMES, False)
+        page = _write(fig, frames, args.html or out / "view.html")
         extra["html_seconds"] = round(time.perf_counter() - start, 3)
         extra["html_frames"] = len(fig.layout.meta["frame_indices"])
         extra["html_bytes"] = page.stat().st_size
