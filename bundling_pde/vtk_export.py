@@ -136,9 +136,19 @@ def write_vtk(run, out_dir: str | Path, *, name: str | None = None) -> Path:
     out_dir = Path(out_dir)
     out_dir.mkdir(parents=True, exist_ok=True)
     digits = max(4, len(str(len(traj.times) - 1)))
+    scene, eps_h = traj.scene, traj.scene.eps_h
+    poly = filament_polydata(scene, traj.positions[0], traj.times[0])
+    op = clamped_free_operators(traj.positions.shape[-1])
     files = []
     for k, (t, pos) in enumerate(zip(traj.times, traj.positions, strict=True)):
+        if k:  # the same polylines: new points, curvature and time
+            poly.points[:, :2] = eps_h * pos.transpose(0, 2, 1).reshape(-1, 2)
+            curv = op.second_derivative(pos, scene.bases)
+            poly.point_data["curvature"] = (
+                eps_h * np.hypot(*curv.transpose(1, 0, 2)).ravel()
+            )
+            poly.field_data["time"] = np.array([float(t)])
         file = out_dir / f"{name}_{k:0{digits}d}.vtp"
-        filament_polydata(traj.scene, pos, t).save(file)
+        poly.save(file)
         files.append(file)
     return write_pvd(out_dir / f"{name}.pvd", files, traj.times)
