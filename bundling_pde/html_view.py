@@ -576,6 +576,10 @@ def cli_views(args, result: dict) -> dict:
     from .vtk_export import write_vtk
 
     out = Path(result["out"])
+    if args.html and Path(args.html).is_dir():
+        raise ValueError(f"--html must be the page's file name, {args.html} is a folder")
+    if args.vtk and Path(args.vtk).exists() and not Path(args.vtk).is_dir():
+        raise ValueError(f"--vtk must be a folder, {args.vtk} is a file")
     traj = _trajectory(args.run_file)
     run = (traj.scene, traj.times, traj.positions)
     files = dict(result["files"])

@@ -200,6 +200,13 @@ def test_cli_play_html(capsys, pair_run, tmp_path):
     code, out, _ = run_cli(capsys, "play", path, "--html", tmp_path / "page.html")
     assert code == 0 and json.loads(out)["files"]["html"] == str(tmp_path / "page.html")
     assert (tmp_path / "page.html").stat().st_size > 1e6
+    # a folder for the page, a file for the VTK folder: one line, exit 2
+    for opt, target, word in [("--html", tmp_path, "is a folder"), ("--vtk", tmp_path / "page.html", "is a file")]:  # fmt: skip
+        code, out, err = run_cli(
+            capsys, "play", path, opt, target, "--out", tmp_path / "q"
+        )
+        assert code == 2 and out == "" and len(err.strip().splitlines()) == 1
+        assert opt in err and word in err and str(target) in err
 
 
 # --- in a real browser ---------------------------------------------------------
