@@ -27,7 +27,7 @@ from typing import Any
 import numpy as np
 
 from . import solver as _solver  # noqa: F401  (registers solver="rosenbrock")
-from .diagnostics import describe_state
+from .diagnostics import describe_state, validity
 from .factory import DEFAULT_GRID_POINTS, make_grid, make_pde
 from .interrupt import StepMonitor, StopTracker
 from .ring import RingPDE
@@ -379,8 +379,11 @@ def steady_state(
 
 def summarize(eq, state) -> dict[str, Any]:
     """JSON-ready summary of a state: the keys of
-    :func:`~bundling_pde.diagnostics.describe_state` and ``residual`` (max |dr/dt|).
+    :func:`~bundling_pde.diagnostics.describe_state`, ``residual`` (max |dr/dt|) and
+    ``validity`` (:func:`~bundling_pde.diagnostics.validity`).
     """
-    out = describe_state(eq.filament_positions(state), eq.bending_energy(state))
+    pos = eq.filament_positions(state)
+    out = describe_state(pos, eq.bending_energy(state))
     out["residual"] = float(np.abs(eq.evolution_rate(state, 0).data).max())
+    out["validity"] = validity(pos, eq.scene.eps_a, eq.scene.eps_h)
     return out

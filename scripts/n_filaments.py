@@ -1,10 +1,11 @@
-"""Paper Figs. 10 and 11: symmetric rings of N = 3 and 6, and three asymmetric filaments.
+"""Paper Figs. 9 and 10 (labels ``NFilaments_SS3``, ``Asymmetry``): symmetric rings of
+N = 3 and 6, and three asymmetric filaments.
 
-Fig. 10: N = 3 and N = 6 evenly on the circle of diameter h0 at the paper's N-filament
+Fig. 9: N = 3 and N = 6 evenly on the circle of diameter h0 at the paper's N-filament
 number Bu_N = 60 (per filament Bu_N / (N - 1)), solved as one filament (Eq. eq:finalN):
 crossing at intermediate times, bundled at the end.
 
-Fig. 11: bases [0, -0.05 L], [0, 0.25 L], [0, 0.05 L] with Bu = 30. The paper's text
+Fig. 10: bases [0, -0.05 L], [0, 0.25 L], [0, 0.05 L] with Bu = 30. The paper's text
 is not consistent: it takes eps_h as "the largest ratio between filament-filament
 distance and L", calls the spacing 3:1, and then gives eps_h = 0.1, while these bases
 are 0.1 L, 0.2 L and 0.3 L apart. We follow the first two statements: h0 = 0.3 L
@@ -29,8 +30,13 @@ import matplotlib.pyplot as plt
 import numpy as np
 from pde import CallbackTracker
 
-from bundling_pde.diagnostics import winding_angle
-from bundling_pde.plotting import plot_shapes_3d, save_figure
+from bundling_pde.diagnostics import classify_regime, validity, winding_angle
+from bundling_pde.plotting import (
+    plot_shapes_3d,
+    save_figure,
+    shape_limit,
+    validity_note,
+)
 from bundling_pde.run import make_pde, solve_scene
 from bundling_pde.scene import Scene
 
@@ -73,23 +79,36 @@ def first_times(scene, t_end, grid_points, snapshots):
 
 
 def main(grid_points: int = 128, t_end: float = 3.0, out: Path = OUT) -> dict:
-    """Draw Figs. 10 and 11; return the crossing and bundling times."""
+    """Draw Figs. 9 and 10; return the crossing and bundling times."""
     cases = {
         "N = 3": Scene.ring(3, 60.0, ring_number=True),
         "N = 6": Scene.ring(6, 60.0, ring_number=True),
         "asymmetric": ASYMMETRIC,
         "asymmetric, eps_h = 0.1": ASYMMETRIC_H01,
     }
+    labels = {
+        "N = 3": "Fig. 9, N = 3: Bu_N = 60\n(Bu_j = 30), eps_h = 0.1",
+        "N = 6": "Fig. 9, N = 6: Bu_N = 60\n(Bu_j = 12), eps_h = 0.1",
+        "asymmetric": "Fig. 10: Bu_j = 30,\neps_h = 0.3 (3:1 spacing)",
+        "asymmetric, eps_h = 0.1": "Fig. 10, other reading:\nBu_j = 30, eps_h = 0.1",
+    }
     snapshots = (0.02, 0.05, 0.1)
-    fig = plt.figure(figsize=(13, 3.3 * len(cases)))
+    fig = plt.figure(figsize=(13, 3.6 * len(cases)))
+    fig.subplots_adjust(wspace=0.15, hspace=0.35)
     results = {}
     for row, (name, scene) in enumerate(cases.items()):
         run, snaps, events = first_times(scene, t_end, grid_points, snapshots)
         results[name] = {"events": events, "final": run.summary(), "t": run.t}
         frames = snaps + [(run.t, run.positions)]
+        lim = shape_limit(*(pos for _, pos in frames))
         for k, (t, pos) in enumerate(frames):
             ax = fig.add_subplot(len(cases), 4, 4 * row + k + 1, projection="3d")
-            plot_shapes_3d(pos, ax, title=f"{name}, t = {t:.3g}")
+            text = f"t = {t:.3g}, {classify_regime(pos)}"
+            note = validity_note(validity(pos, scene.eps_a, scene.eps_h))
+            text += f"\n{note}" if note else ""
+            if k == 0:
+                text = f"{labels[name]}\n{text}"
+            plot_shapes_3d(pos, ax, title=text, lim=lim, numbers=True)
     save_figure(fig, out / "n_filaments.png")
     return results
 
