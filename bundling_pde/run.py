@@ -44,6 +44,12 @@ def make_pde(scene: Scene, *, reduce: bool | None = None) -> BundlingPDE | RingP
         reduce (bool or None): `None` reduces whenever the scene is a symmetric ring;
             `True` insists (error if it is not); `False` always solves in full
     """
+    if scene.hydrodynamics_model != "local":
+        if reduce:
+            raise ValueError("reduce: the nonlocal model has no reduced ring form")
+        from .nonlocal_model import NonlocalPDE
+
+        return NonlocalPDE(scene)
     ring = scene.ring_symmetry()
     if reduce is None:
         reduce = ring >= 2

@@ -27,6 +27,8 @@ signed: a negative value is counter-rotation. The scene file is TOML::
 
     [hydrodynamics]      # optional
     bending_coupling = true
+    model = "local"      # or "nonlocal", "rotlet", "stokeslet", "straight"
+                         # (bundling_pde.nonlocal_model)
 
 A symmetric ring (paper, Sec. N filaments) may replace the ``[[filament]]`` tables by
 one ``[ring]`` table, giving either the per-filament number ``bu`` of the general
@@ -58,6 +60,8 @@ DEFAULT_EPS_A = 1e-3
 """float: filament radius over length used throughout the paper"""
 DEFAULT_EPS_H = 0.1
 """float: base spacing over length used throughout the paper"""
+HYDRODYNAMICS_MODELS = ("local", "nonlocal", "rotlet", "stokeslet", "straight")
+"""tuple: values of ``[hydrodynamics] model`` (see :mod:`bundling_pde.nonlocal_model`)"""
 
 
 @dataclass(frozen=True)
@@ -132,6 +136,11 @@ class Scene:
             Whether the stokeslet term
             :math:`-\ln(\epsilon_h d)/\ln(\epsilon_a)\,\partial_s^4 \mathbf{r}_j`
             is included.
+        hydrodynamics_model (str):
+            ``"local"`` (the paper's PDE) or a form of the line integrals of
+            :mod:`~bundling_pde.nonlocal_model`: ``"nonlocal"`` (both kernels),
+            ``"rotlet"`` or ``"stokeslet"`` (only that one nonlocal), ``"straight"``
+            (the finite-length straight-line integrals).
     """
 
     bases: np.ndarray
@@ -140,6 +149,7 @@ class Scene:
     eps_h: float = DEFAULT_EPS_H
     repulsion: Repulsion | None = field(default_factory=Repulsion)
     bending_coupling: bool = True
+    hydrodynamics_model: str = "local"
 
     def __post_init__(self):
         bases = np.array(self.bases, dtype=float)
@@ -186,6 +196,11 @@ class Scene:
                         f"closer than two filament radii (2 eps_a/eps_h = "
                         f"{2 * radius:g}): the filaments would overlap"
                     )
+        if self.hydrodynamics_model not in HYDRODYNAMICS_MODELS:
+            raise ValueError(
+                f"hydrodynamics.model must be one of {list(HYDRODYNAMICS_MODELS)}, "
+                f"got {self.hydrodynamics_model!r}"
+            )
         if self.repulsion is not None and not isinstance(self.repulsion, Repulsion):
             raise ValueError("repulsion must be a Repulsion or None")
         bases.setflags(write=False)
@@ -319,8 +334,12 @@ class Scene:
             kwargs["repulsion"] = Repulsion(**{k: float(v) for k, v in rep.items()})
         if "hydrodynamics" in data:
             hyd = data["hydrodynamics"]
-            if not isinstance(hyd, dict) or set(hyd) - {"bending_coupling"}:
-                raise ValueError("hydrodynamics: a table with key bending_coupling")
+            if not isinstance(hyd, dict) or set(hyd) - {"bending_coupling", "model"}:
+                raise ValueError(
+                    "hydrodynamics: a table with keys bending_coupling and model"
+                )
+            if "model" in hyd:
+                kwargs["hydrodynamics_model"] = hyd["model"]
             if "bending_coupling" in hyd:
                 if not isinstance(hyd["bending_coupling"], bool):
                     raise ValueError(
@@ -356,6 +375,8 @@ class Scene:
             ],
             "hydrodynamics": {"bending_coupling": self.bending_coupling},
         }
+        if self.hydrodynamics_model != "local":
+            data["hydrodynamics"]["model"] = self.hydrodynamics_model
         if self.repulsion is not None:
             data["repulsion"] = {
                 "q": self.repulsion.q,
@@ -384,7 +405,10 @@ class Scene:
             "",
         ]
         coupling = "true" if self.bending_coupling else "false"
-        lines += ["[hydrodynamics]", f"bending_coupling = {coupling}", ""]
+        lines += ["[hydrodynamics]", f"bending_coupling = {coupling}"]
+        if self.hydrodynamics_model != "local":
+            lines.append(f"model = {self.hydrodynamics_model!r}")
+        lines.append("")
         return "\n".join(lines)
 
     def ring_symmetry(self, *, tol: float = 1e-9) -> int:

@@ -1,0 +1,205 @@
+"""The nonlocal model: its local limits, its quadrature and its Jacobian."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+from conftest import slope
+from scipy.integrate import quad
+
+from bundling_pde import Scene
+from bundling_pde.model import BundlingPDE
+from bundling_pde.nonlocal_model import NonlocalPDE, pair_flow
+from bundling_pde.operators import clamped_free_operators
+from bundling_pde.run import make_pde
+from bundling_pde.steady import newton_steady_state
+
+
+def bent_pair(n: int) -> np.ndarray:
+    """A smooth clamped-free pair (bases at y = -+1/2) bent and twisted."""
+    s = (np.arange(n) + 0.5) / n
+    w = s**2 * (6 - 4 * s + s**2) / 3  # w'''' const, clamped-free
+    data = np.empty((4, n))
+    data[0] = 0.3 * w
+    data[1] = -0.5 + 0.15 * w
+    data[2] = -0.25 * w
+    data[3] = 0.5 - 0.2 * w
+    return data
+
+
+def steady(eq, n, start=None) -> np.ndarray:
+    state = eq.get_initial_state(n)
+    if start is not None:
+        state.data[:] = start
+    out, _ = newton_steady_state(eq, state, xtol=1e-9)
+    return np.array(out.data)
+
+
+def relative_difference(scene, n, **kinds) -> float:
+    """max |r_nonlocal - r_local| / max |r_local - r_0| of the steady states."""
+    loc = steady(BundlingPDE(scene), n)
+    nonloc = steady(NonlocalPDE(scene, **kinds), n, loc)
+    disp = np.abs(loc.reshape(2, 2, n) - scene.bases[:, :, None]).max()
+    return float(np.abs(nonloc - loc).max() / disp)
+
+
+def test_local_forms_reproduce_the_local_model():
+    """(c): both kernels in their local form give the paper's right-hand side."""
+    scene = Scene.two_filaments(3.0)
+    data = bent_pair(64)
+    local = BundlingPDE(scene).rate_array(data)
+    forms = NonlocalPDE(scene, rotlet="local", stokeslet="local").rate_array(data)
+    assert np.abs(forms - local).max() < 1e-13 * np.abs(local).max()
+    # and the full integrals do differ from it
+    full = NonlocalPDE(scene).rate_array(data)
+    assert np.abs(full - local).max() > 1e-3 * np.abs(local).max()
+
+
+def test_straight_filaments_need_only_the_straight_line_integrals():
+    """Parallel straight filaments and a uniform force: the remainder vanishes, so the
+    quadrature must reproduce the analytic finite-length integrals."""
+    n = 64
+    s = (np.arange(n) + 0.5) / n
+    pos_i = np.array([np.full(n, 0.1), np.full(n, 0.3)])
+    pos_j = np.array([np.full(n, -0.2), np.full(n, -0.1)])
+    force = np.array([np.full(n, 1.3), np.full(n, -0.7)])
+    full = pair_flow(pos_i, pos_j, force, 2.0, 1e-3, 0.1)
+    straight = pair_flow(
+        pos_i, pos_j, force, 2.0, 1e-3, 0.1, rotlet="straight", stokeslet="straight"
+    )
+    assert np.abs(full - straight).max() < 1e-10 * np.abs(straight).max()
+    # the ends: the rotlet is halved at s = 0 and s = 1 against the middle
+    rot = pair_flow(pos_i, pos_j, force, 2.0, 1e-3, 0.1, stokeslet="off")
+    local = pair_flow(
+        pos_i, pos_j, force, 2.0, 1e-3, 0.1, rotlet="local", stokeslet="off"
+    )
+    a = 0.1 * np.hypot(0.3, 0.4)  # eps_h d
+    u = 1 - s
+    cutoff = (u / np.hypot(u, a) + s / np.hypot(s, a)) / 2
+    assert np.allclose(rot / local, cutoff, rtol=1e-10, atol=0)
+    assert cutoff[0] < 0.6 and cutoff[-1] < 0.6 and abs(cutoff[n // 2] - 1) < 0.01
+
+
+def _geometry(s, d):
+    theta = 3.0 * s**2
+    centre = np.array([0.3 * s**2, 0.1 * s**3])
+    e = np.array([np.cos(theta), np.sin(theta)])
+    return centre + 0.5 * d * e, centre - 0.5 * d * e
+
+
+def _force(s):
+    return np.array([np.cos(3 * s) + s, np.sin(2 * s) - 0.5 * s**2])
+
+
+def _reference(s, d, eps_h, eps_a):
+    """Rotlet and stokeslet flows at s by adaptive quadrature of the exact curves."""
+    ri, _ = _geometry(s, d)
+
+    def integrand(sp, comp):
+        _, rj = _geometry(sp, d)
+        dd = ri - rj
+        r = np.sqrt((s - sp) ** 2 + eps_h**2 * dd @ dd)
+        rot = eps_h**2 / 2 * np.array([-dd[1], dd[0]]) / r**3
+        f = _force(sp)
+        stk = (f / r + eps_h**2 * dd * (dd @ f) / r**3) / (2 * np.log(1 / eps_a))
+        return (rot + stk)[comp]
+
+    a = eps_h * d
+    cuts = [0.0, max(0.0, s - 10 * a), s, min(1.0, s + 10 * a), 1.0]
+    return np.array(
+        [
+            sum(
+                quad(integrand, lo, hi, args=(c,), epsabs=1e-14, epsrel=1e-13)[0]
+                for lo, hi in zip(cuts[:-1], cuts[1:], strict=True)
+                if hi > lo
+            )
+            for c in range(2)
+        ]
+    )
+
+
+@pytest.mark.parametrize("d", [0.8, 0.03])  # 0.8 h0 and 3 radii at eps_a/eps_h = 0.01
+def test_quadrature_converges_at_close_approach(d):
+    """Error against an adaptive reference falls like a high power of 1/n, to < 1e-9
+    at n = 128, also when the kernel width eps_h d is below the grid spacing."""
+    eps_h, eps_a = 0.1, 1e-3
+    targets = (0.03, 0.5, 0.97)
+    errors = []
+    for n in (32, 64, 128):
+        s = (np.arange(n) + 0.5) / n
+        ri, rj = _geometry(s, d)
+        flow = pair_flow(ri, rj, _force(s), 1.0, eps_a, eps_h)
+        err = scale = 0.0
+        for t in targets:
+            k = int(round(t * n - 0.5))
+            ref = _reference(s[k], d, eps_h, eps_a)
+            err = max(err, np.abs(flow[:, k] - ref).max())
+            scale = max(scale, np.abs(ref).max())
+        errors.append(err / scale)
+    assert errors[2] < 1e-9
+    assert slope([32, 64], errors[:2]) < -5
+
+
+def test_jacobian_matches_finite_differences():
+    """Directional derivatives of the full nonlocal right-hand side (without the
+    pointwise repulsion, so that the hydrodynamic part is checked alone)."""
+    n = 32
+    scene = Scene.two_filaments(4.0, repulsion=None)
+    eq = NonlocalPDE(scene)
+    data = bent_pair(n)
+    jac = eq.jacobian(data)
+    s = (np.arange(n) + 0.5) / n
+    rng = np.random.default_rng(3)
+    for _ in range(3):
+        v = rng.normal(size=(4, 1)) * s**2 * (1 + rng.normal(size=(4, 1)) * s)
+        eps = 1e-5
+        fd = (eq.rate_array(data + eps * v) - eq.rate_array(data - eps * v)) / (2 * eps)
+        jv = (jac @ v.ravel()).reshape(fd.shape)
+        assert np.abs(jv - fd).max() < 1e-6 * np.abs(fd).max()
+        # the hydrodynamic part alone, where the coupling lives
+        hyd = eq.hydrodynamic_rate(data + eps * v) - eq.hydrodynamic_rate(
+            data - eps * v
+        )
+        hyd = hyd.reshape(fd.shape) / (2 * eps)
+        bend = clamped_free_operators(n).fourth_derivative(v, 0.0)
+        assert np.abs(jv + bend - hyd).max() < 1e-5 * np.abs(hyd).max()
+
+
+def test_rotlet_limit_is_first_order_in_eps_h():
+    """(a): only the rotlet nonlocal; the end cut-off (width eps_h d at s = 0 and 1)
+    leaves a difference of order eps_h in the steady shape at Bu = 1."""
+    eps_h = [0.02, 0.05, 0.1]
+    diffs = [
+        relative_difference(Scene.two_filaments(1.0, eps_h=e), 64, stokeslet="local")
+        for e in eps_h
+    ]
+    assert 0.7 < slope(eps_h, diffs) < 1.2
+    assert 0.5 < diffs[-1] / 0.1 < 2.0
+
+
+def test_stokeslet_limit_goes_with_one_over_log_eps_a():
+    """(b): only the stokeslet nonlocal at eps_h = 0.1; the difference from the local
+    model falls like 1/ln(1/eps_a), not with eps_h."""
+    eps_a = np.array([1e-3, 1e-6, 1e-12])
+    diffs = [
+        relative_difference(Scene.two_filaments(1.0, eps_a=e), 64, rotlet="local")
+        for e in eps_a
+    ]
+    assert 0.9 < slope(1 / np.log(1 / eps_a), diffs) < 1.6
+
+
+def test_scene_option_selects_the_model(tmp_path):
+    scene = Scene.two_filaments(2.0, hydrodynamics_model="nonlocal")
+    assert isinstance(make_pde(scene), NonlocalPDE)
+    assert not isinstance(make_pde(Scene.two_filaments(2.0)), NonlocalPDE)
+    path = tmp_path / "scene.toml"
+    path.write_text(scene.to_toml())
+    again = Scene.from_file(path)
+    assert again.hydrodynamics_model == "nonlocal"
+    assert Scene.from_dict(scene.to_dict()).hydrodynamics_model == "nonlocal"
+    with pytest.raises(ValueError, match="hydrodynamics.model"):
+        Scene.two_filaments(2.0, hydrodynamics_model="exact")
+    with pytest.raises(ValueError, match="reduce"):
+        make_pde(scene, reduce=True)
+    with pytest.raises(ValueError, match="rotlet"):
+        NonlocalPDE(scene, rotlet="exact")
