@@ -381,7 +381,7 @@ class NonlocalPDE(BundlingPDE):
         )
 
     # -- diagnostics --------------------------------------------------------------------
-    def local_model_error(self, data: np.ndarray) -> dict:
+    def local_model_error(self, data: np.ndarray, *, newton: bool = True) -> dict:
         r"""How far the local model is from this one at a state of the local model.
 
         ``rate_difference``: max |f_this - f_local| over max |f_local hydrodynamic
@@ -402,15 +402,18 @@ class NonlocalPDE(BundlingPDE):
         d4r = clamped_free_operators(n).fourth_derivative(pos, scene.bases)
         hydro_loc = f_loc.reshape(pos.shape) + d4r
         scale = max(float(np.abs(hydro_loc).max()), 1e-300)
+        out = {
+            "model": f"rotlet={self.rotlet}, stokeslet={self.stokeslet}",
+            "rate_difference": float(np.abs(f_nl - f_loc).max()) / scale,
+        }
+        if not newton:
+            return out
         delta = spsolve(self.jacobian(data), -f_nl.reshape(-1)).reshape(pos.shape)
         disp = max(float(np.abs(pos - scene.bases[:, :, None]).max()), 1e-300)
         tips = clamped_free_operators(n).tip_value(delta)
-        return {
-            "model": f"rotlet={self.rotlet}, stokeslet={self.stokeslet}",
-            "rate_difference": float(np.abs(f_nl - f_loc).max()) / scale,
-            "state_shift": float(np.abs(delta).max()) / disp,
-            "tip_shift": float(np.abs(tips).max()),
-        }
+        out["state_shift"] = float(np.abs(delta).max()) / disp
+        out["tip_shift"] = float(np.abs(tips).max())
+        return out
 
 
 @nb.njit(cache=True)

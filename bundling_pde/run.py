@@ -18,7 +18,7 @@ bending coupling) are skipped inside the PDE.
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from typing import Any
 
 import numpy as np
@@ -192,7 +192,8 @@ def summarize(eq, state) -> dict[str, Any]:
     Keys: ``tip`` ([x, y] at s = 1 per filament, units of h0), ``bending_energy`` (per
     filament), ``min_distance`` (units of h0), ``regime``, ``winding`` (turn of each
     pair's separation from base to tip, in units of pi), ``residual`` (max |dr/dt|),
-    ``grid_points``.
+    ``grid_points``, ``hydrodynamics_model`` and ``local_model_error`` (see
+    :func:`local_model_error`).
     """
     pos = eq.filament_positions(state)
     residual = float(np.abs(eq.evolution_rate(state, 0).data).max())
@@ -209,4 +210,31 @@ def summarize(eq, state) -> dict[str, Any]:
         ],
         "residual": residual,
         "grid_points": int(pos.shape[-1]),
+        "hydrodynamics_model": eq.scene.hydrodynamics_model,
+        "local_model_error": local_model_error(eq.scene, pos),
     }
+
+
+NEWTON_ESTIMATE_LIMIT = 1024
+"""int: largest number of unknowns for which :func:`local_model_error` takes a Newton
+step of the nonlocal model (a dense solve)"""
+
+
+def local_model_error(scene: Scene, positions: np.ndarray) -> dict[str, Any] | None:
+    """An estimate of the error of the paper's local model at `positions` (N, 2, n).
+
+    For a scene of the local model with two or more filaments: one evaluation of the
+    nonlocal model (:meth:`~bundling_pde.nonlocal_model.NonlocalPDE.local_model_error`),
+    ``rate_difference`` relative to the local hydrodynamic terms, and, up to
+    :data:`NEWTON_ESTIMATE_LIMIT` unknowns, one Newton step of the nonlocal model
+    (``state_shift``, ``tip_shift``: the first-order change of a steady state).
+    `None` for one filament or a scene that is not local.
+    """
+    if scene.hydrodynamics_model != "local" or scene.num_filaments < 2:
+        return None
+    from .nonlocal_model import NonlocalPDE
+
+    eq = NonlocalPDE(replace(scene, hydrodynamics_model="nonlocal"))
+    data = np.asarray(positions, dtype=float).reshape(2 * scene.num_filaments, -1)
+    newton = data.size <= NEWTON_ESTIMATE_LIMIT
+    return eq.local_model_error(data, newton=newton)

@@ -79,7 +79,30 @@ def check_n_filaments(result, out):
     assert ev["cross 1-3"] < ev["cross 1-2"] and ev["cross 1-3"] < ev["cross 2-3"]
 
 
+def check_nonlocal_error_map(result, out):
+    """At eps_h = 0.1 the nonlocal pair crosses later and bends less (issue 15)."""
+    rows = {r["model"]: r for r in result}
+    assert rows["nonlocal"]["bu_c"] > 1.2 * rows["local"]["bu_c"]
+    assert rows["nonlocal"]["E_b(1)"] < 0.9 * rows["local"]["E_b(1)"]
+
+
+def check_nonlocal_experiments(result, out):
+    """At h0/L = 0.1 (L = 180 mm) the nonlocal onset lies above the local one."""
+    rows = {r["model"]: r for r in result}
+    assert rows["nonlocal"]["bu_c"] > 1.1 * rows["local"]["bu_c"]
+
+
+def check_nonlocal_regimes(result, out):
+    """Bu = 2 is bent in both models, with less bending energy in the nonlocal one."""
+    loc, nonloc = result[("local", 2.0)], result[("nonlocal", 2.0)]
+    assert loc["regime"] == nonloc["regime"] == "bent"
+    assert nonloc["bending_energy"][0] < 0.9 * loc["bending_energy"][0]
+
+
 CHECKS = {
+    "nonlocal_error_map": check_nonlocal_error_map,
+    "nonlocal_experiments": check_nonlocal_experiments,
+    "nonlocal_regimes": check_nonlocal_regimes,
     "n_filaments": check_n_filaments,
     "unbundling": check_unbundling,
     "default_scene": check_default_scene,

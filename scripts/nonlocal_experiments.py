@@ -1,0 +1,98 @@
+"""Bu_c against h0/L for the experimental filaments of Fig. 19: local and nonlocal.
+
+For each filament set of the paper (``dimensional.PAPER_FILAMENT_SETS``: L, a) and
+base spacings h0 from 10 mm up, the crossing threshold Bu_c (first fold of the weakly
+bent branch of the symmetric pair, by continuation) of the local model and of the
+nonlocal model at eps_h = h0/L, eps_a = a/L; drawn against h0/L with the
+experimental band 2.15 +- 0.2 and the validity line h0/L = 0.09. Rows are appended to
+``output/nonlocal_experiments_n{n}.jsonl`` (finished rows are not recomputed).
+
+Run: ``python scripts/nonlocal_experiments.py [--grid-points 64]``
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import sys
+from pathlib import Path
+
+import matplotlib.pyplot as plt
+
+from bundling_pde import dimensional as dim
+from bundling_pde.plotting import save_figure
+from bundling_pde.scene import Scene
+
+sys.path.insert(0, str(Path(__file__).parent))
+from nonlocal_error_map import crossing_onset  # noqa: E402
+
+OUT = Path(__file__).parents[1] / "output"
+H0 = (10e-3, 12.5e-3, 15e-3, 17.5e-3, 20e-3, 25e-3)
+QUICK = {"h0": (18e-3,), "sets": 1, "grid_points": 16}
+
+
+def critical_bu(eps_h: float, eps_a: float, model: str, grid_points: int) -> dict:
+    """The crossing onset (see ``nonlocal_error_map.crossing_onset``)."""
+    scene = Scene.two_filaments(
+        1.0, eps_h=eps_h, eps_a=eps_a, hydrodynamics_model=model
+    )
+    return crossing_onset(scene, grid_points)
+
+
+def main(h0=H0, sets: int = 4, grid_points: int = 64, out: Path = OUT) -> list[dict]:
+    """Compute missing rows, draw the figure; return all rows."""
+    out = Path(out)
+    out.mkdir(parents=True, exist_ok=True)
+    path = out / f"nonlocal_experiments_n{grid_points}.jsonl"
+    rows = (
+        [json.loads(x) for x in path.read_text().splitlines() if x]
+        if path.exists()
+        else []
+    )
+    done = {(r["L"], r["a"], r["h0"], r["model"]) for r in rows}
+    for fs in dim.PAPER_FILAMENT_SETS[:sets]:
+        for h in h0:
+            for model in ("local", "nonlocal"):
+                if (fs.L, fs.a, h, model) in done:
+                    continue
+                row = {"L": fs.L, "a": fs.a, "h0": h, "model": model}
+                row.update(critical_bu(h / fs.L, fs.a / fs.L, model, grid_points))
+                rows.append(row)
+                with path.open("a") as fh:
+                    fh.write(json.dumps(row) + "\n")
+    fig, ax = plt.subplots(figsize=(6.5, 4.5))
+    band = dim.BU_CRITICAL_EXPERIMENT
+    ax.axhspan(
+        band - 0.2, band + 0.2, color="0.85", label="experiments 2.15 $\\pm$ 0.2"
+    )
+    ax.axvline(dim.EPS_H_VALIDITY, color="k", ls=":", label="$h_0/L = 0.09$")
+    for k, fs in enumerate(dim.PAPER_FILAMENT_SETS[:sets]):
+        for model, ls in (("local", "--"), ("nonlocal", "-")):
+            pts = sorted(
+                (r["h0"] / fs.L, r["bu_c"])
+                for r in rows
+                if r["L"] == fs.L and r["a"] == fs.a and r["model"] == model
+            )
+            if pts:
+                x, y = zip(*pts, strict=True)
+                ax.plot(
+                    x,
+                    y,
+                    ls,
+                    marker="o",
+                    ms=3,
+                    color=f"C{k}",
+                    label=f"{fs.label}, {model}",
+                )
+    ax.set(xlabel="$h_0/L$", ylabel="$\\mathrm{Bu}_c$ (crossing fold)")
+    ax.legend(fontsize=6)
+    fig.tight_layout()
+    save_figure(fig, out / f"nonlocal_experiments_n{grid_points}.png")
+    return rows
+
+
+if __name__ == "__main__":
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--grid-points", type=int, default=64)
+    args = parser.parse_args()
+    main(grid_points=args.grid_points)
