@@ -216,8 +216,10 @@ needs_chromium = pytest.mark.skipif(
     CHROMIUM is None and not os.environ.get("CI"),
     reason="chromium is not installed (apt-get install chromium; .ci/run does)",
 )
-BLUE = np.array([0x1F, 0x77, 0xB4])  # filament 1
-ORANGE = np.array([0xFF, 0x7F, 0x0E])  # filament 2
+BLUE, ORANGE = (  # filaments 1 and 2 (matplotlib's first colours: blue, orange)
+    np.array([int(c[i : i + 2], 16) for i in (1, 3, 5)])
+    for c in html_view._colors()[:2]
+)
 WIDTH, HEIGHT = 1000, 700
 
 
