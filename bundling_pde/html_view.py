@@ -34,7 +34,7 @@ Command line::
 
    plot_run_3d
    write_html
-   html_frame_indices
+   html_frame_count
 """
 
 from __future__ import annotations
@@ -120,10 +120,10 @@ def _trajectory(run) -> _Trajectory:
     return _Trajectory(stored.scene, stored.times, stored.positions, source)
 
 
-def html_frame_indices(
+def html_frame_count(
     num_states: int, num_filaments: int, grid_points: int, max_frames: int
 ) -> int:
-    """Number of frames a page holds: every state unless that is too many.
+    """Number of states (frames) a page holds: every state unless too many.
 
     The rule: ``min(num_states, max_frames, MAX_FRAME_POINTS // (num_filaments *
     grid_points))`` and at least two (first and last state) when there are two.
@@ -175,7 +175,7 @@ def plot_run_3d(
             :class:`~bundling_pde.storage.StoredRun`, or a tuple ``(scene, times,
             positions)`` with positions of shape (times, N, 2, n) in units of h0
         max_frames (int): largest number of states shown (see
-            :func:`html_frame_indices` for the rule)
+            :func:`html_frame_count` for the rule)
         stretched (bool): start with the transverse axes stretched
 
     Returns:
@@ -196,7 +196,7 @@ def _figure(
     scene = traj.scene
     eps_h = scene.eps_h
     num, nf, _, n = traj.positions.shape
-    picks = _frames(traj, html_frame_indices(num, nf, n, max_frames))
+    picks = _frames(traj, html_frame_count(num, nf, n, max_frames))
     if len(picks) < num:
         _logger.info("html view: %d of %d stored states shown", len(picks), num)
     pos = (traj.positions * eps_h).astype(np.float32)  # units of L
@@ -204,14 +204,14 @@ def _figure(
     energy = traj.bending_energy
     times = traj.times
     bus = scene.bundling_number
-    COLORS = _colors()
+    colors = _colors()
     positive = times[times > 0]  # a log time axis when they span over a decade
     log_time = bool(len(positive) > 1 and positive[0] < positive[-1] / 10)
 
     fig = go.Figure()
     first = pos[picks[0]]
     for k in range(nf):  # traces 0..nf-1: the filaments (updated by frames)
-        color = COLORS[k % len(COLORS)]
+        color = colors[k % len(colors)]
         fig.add_trace(
             go.Scatter3d(
                 x=first[k, 0],
@@ -237,7 +237,7 @@ def _figure(
             y=energy[picks[0]],
             mode="markers",
             marker={
-                "color": [COLORS[k % len(COLORS)] for k in range(nf)],
+                "color": [colors[k % len(colors)] for k in range(nf)],
                 "size": 11,
                 "line": {"color": "black", "width": 1},
             },
@@ -249,7 +249,7 @@ def _figure(
         )
     )
     for k in range(nf):  # static: the clamped bases, the energy curves
-        color = COLORS[k % len(COLORS)]
+        color = colors[k % len(colors)]
         fig.add_trace(
             go.Scatter3d(
                 x=[scene.bases[k, 0] * eps_h],
@@ -482,7 +482,7 @@ var gd = document.getElementById('{plot_id}');
 var views = %s;
 var q = location.hash.slice(1) + '&' + location.search.slice(1);
 var mf = /(?:^|&)frame=(\\d+)/.exec(q), ms = /(?:^|&)stretch=1/.exec(q);
-var done = function () { document.body.setAttribute('data-ready', '1'); };
+var mark = function (v) { return function () { document.body.setAttribute('data-ready', v); }; };
 var start = Promise.resolve();
 if (ms) { start = start.then(function () { return Plotly.relayout(gd, views.stretched); }); }
 if (mf) {
@@ -492,7 +492,7 @@ if (mf) {
       frame: {duration: 0, redraw: true}, transition: {duration: 0}});
   }).then(function () { return Plotly.relayout(gd, {'sliders[0].active': k}); });
 }
-start.then(done, done);
+start.then(mark('1'), mark('error'));
 """
 
 
@@ -508,7 +508,7 @@ def write_html(
     The page embeds plotly.js and loads nothing from a network. Its address may
     pick the first state shown and the stretched view, ``PAGE#frame=K&stretch=1``
     (K counts the frames of the page, from 0); once that is drawn the page's body
-    has the attribute ``data-ready="1"``.
+    has the attribute ``data-ready="1"`` (``"error"`` if drawing it failed).
 
     Args:
         run: see :func:`plot_run_3d`
@@ -577,7 +577,9 @@ def cli_views(args, result: dict) -> dict:
 
     out = Path(result["out"])
     if args.html and Path(args.html).is_dir():
-        raise ValueError(f"--html must be the page's file name, {args.html} is a folder")
+        raise ValueError(
+            f"--html must be the page's file name, {args.html} is a folder"
+        )
     if args.vtk and Path(args.vtk).exists() and not Path(args.vtk).is_dir():
         raise ValueError(f"--vtk must be a folder, {args.vtk} is a file")
     traj = _trajectory(args.run_file)

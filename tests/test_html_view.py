@@ -141,11 +141,11 @@ def test_decimation(pair_run):
     full = html_view.plot_run_3d(path)
     assert "all 31 stored states" in full.layout.annotations[1].text
     # the rule: frames x filaments x points stays within the budget
-    assert html_view.html_frame_indices(10_000, 6, 256, 10_000) == (
+    assert html_view.html_frame_count(10_000, 6, 256, 10_000) == (
         html_view.MAX_FRAME_POINTS // (6 * 256)
     )
-    assert html_view.html_frame_indices(2001, 2, 128, 240) == 240
-    assert html_view.html_frame_indices(5, 2, 128, 240) == 5
+    assert html_view.html_frame_count(2001, 2, 128, 240) == 240
+    assert html_view.html_frame_count(5, 2, 128, 240) == 5
     with pytest.raises(ValueError, match="max_frames must be an integer >= 2"):
         html_view.plot_run_3d(path, max_frames=1)
 
