@@ -48,7 +48,6 @@ from pathlib import Path
 import numpy as np
 import plotly.graph_objects as go
 
-from .plotting import COLORS as _MPL_COLORS
 from .scene import Scene
 from .storage import StoredRun
 
@@ -66,10 +65,13 @@ _logger = logging.getLogger(__name__)
 
 
 def _colors() -> list[str]:
-    """The filament colours of :mod:`bundling_pde.plotting`, as hex strings."""
+    """The filament colours of :mod:`bundling_pde.plotting` (matplotlib's colour
+    cycle), as hex strings; matplotlib's backend is left alone (for notebooks)."""
+    import matplotlib
     from matplotlib.colors import to_hex
 
-    return [to_hex(c) for c in _MPL_COLORS]
+    cycle = matplotlib.rcParams["axes.prop_cycle"].by_key()["color"]
+    return [to_hex(c) for c in cycle]
 
 
 @dataclass
