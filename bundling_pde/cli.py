@@ -27,6 +27,7 @@ import json
 import math
 import sys
 from collections.abc import Sequence
+from pathlib import Path
 
 EXIT_FAILED = 1
 """int: exit status of a run that failed (solver instability, guard)"""
@@ -293,11 +294,17 @@ def _cmd_continue(args, monitor) -> tuple[dict, None]:
 def _cmd_play(args, monitor) -> tuple[dict, None]:
     from .playback import play
 
+    if args.html and Path(args.html).is_dir():
+        raise _UsageError(
+            f"--html must be the page's file name, {args.html} is a folder"
+        )
+    if args.vtk and Path(args.vtk).exists() and not Path(args.vtk).is_dir():
+        raise _UsageError(f"--vtk must be a folder, {args.vtk} is a file")
     result = play(args.run_file, args.out, movie=bool(args.movie))
     if args.html is not None or args.vtk is not None:
-        from .html_view import cli_views
+        from .html_view import add_views
 
-        result = cli_views(args, result)
+        result = add_views(args.run_file, result, html=args.html, vtk=args.vtk)
     return result, None
 
 

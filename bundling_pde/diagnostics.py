@@ -136,6 +136,8 @@ def describe_state(positions: np.ndarray, bending_energy) -> dict:
 def _finite_or_none(value: float) -> float | None:
     """`value`, or None where it is not finite (strict JSON has no Infinity)."""
     return float(value) if np.isfinite(value) else None
+
+
 def validity(
     positions: np.ndarray,
     eps_a: float,

@@ -565,40 +565,45 @@ def _write(fig: go.Figure, frames: list[dict], path: str | Path) -> Path:
     return path
 
 
-def cli_views(args, result: dict) -> dict:
-    """``bundling-pde play --html [PATH] --vtk [DIR]``: add the page and the files.
+def add_views(
+    run_file: str | Path,
+    result: dict,
+    *,
+    html: str | Path | None = None,
+    vtk: str | Path | None = None,
+) -> dict:
+    """Add the 3D page and the ParaView files to the result of
+    :func:`~bundling_pde.playback.play` (``bundling-pde play --html --vtk``).
 
-    `args.html` and `args.vtk` are `None` (not asked for), ``""`` (the default
-    places ``view.html`` and ``vtk/`` in the play folder ``result["out"]``) or a
-    path. Returns `result` with the files added and ``html_frames`` (states in the
-    page), ``html_seconds``, ``html_bytes`` and ``vtk_files`` (``.vtp`` written).
+    `html` and `vtk` are `None` (not asked for), ``""`` (the default places
+    ``view.html`` and ``vtk/`` in the play folder ``result["out"]``) or a path.
+    Returns `result` with the files added and ``html_frames`` (states in the page),
+    ``html_seconds``, ``html_bytes`` and ``vtk_files`` (``.vtp`` written).
     """
     import time
 
     from .vtk_export import write_vtk
 
     out = Path(result["out"])
-    if args.html and Path(args.html).is_dir():
-        raise ValueError(
-            f"--html must be the page's file name, {args.html} is a folder"
-        )
-    if args.vtk and Path(args.vtk).exists() and not Path(args.vtk).is_dir():
-        raise ValueError(f"--vtk must be a folder, {args.vtk} is a file")
-    traj = _trajectory(args.run_file)
+    if html and Path(html).is_dir():
+        raise ValueError(f"html must be the page's file name, {html} is a folder")
+    if vtk and Path(vtk).exists() and not Path(vtk).is_dir():
+        raise ValueError(f"vtk must be a folder, {vtk} is a file")
+    traj = _trajectory(run_file)
     run = (traj.scene, traj.times, traj.positions)
     files = dict(result["files"])
     extra = {}
-    if args.html is not None:
+    if html is not None:
         start = time.perf_counter()
         fig, frames = _figure(traj, MAX_FRAMES, False)
-        page = _write(fig, frames, args.html or out / "view.html")
+        page = _write(fig, frames, html or out / "view.html")
         extra["html_seconds"] = round(time.perf_counter() - start, 3)
         extra["html_frames"] = len(fig.layout.meta["frame_indices"])
         extra["html_bytes"] = page.stat().st_size
         files["html"] = str(page)
-    if args.vtk is not None:
-        name = Path(args.run_file).stem
-        pvd = write_vtk(run, args.vtk or out / "vtk", name=name)
+    if vtk is not None:
+        name = Path(run_file).stem
+        pvd = write_vtk(run, vtk or out / "vtk", name=name)
         files["vtk"] = str(pvd)
         extra["vtk_files"] = len(traj.times)
     return result | {"files": files} | extra

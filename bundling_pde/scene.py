@@ -475,7 +475,9 @@ def _hydrodynamics_from_dict(hyd) -> dict[str, Any]:
     """The ``[hydrodynamics]`` table: keys bending_coupling and model."""
     allowed = ["bending_coupling", "model"]
     if not isinstance(hyd, dict):
-        raise ValueError(f"hydrodynamics: must be a table with keys {allowed}, got {hyd!r}")
+        raise ValueError(
+            f"hydrodynamics: must be a table with keys {allowed}, got {hyd!r}"
+        )
     unknown = set(hyd) - set(allowed)
     if unknown:
         raise ValueError(
