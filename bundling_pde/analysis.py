@@ -20,7 +20,7 @@ with clamped base, :math:`x = 0`, :math:`y = -1/2`, :math:`\partial_s x =
 * Two-dimensional toy model of two elastically tethered rotating cylinders:
   :func:`toy_model_rate`, :func:`toy_model_steady_states`,
   :func:`toy_model_trajectory`, :data:`TOY_MODEL_CRITICAL_B`.
-* Continuous tip model (Eqs. `linear` - `Bulimit`, Fig. 18):
+* Continuous tip model (Eqs. `linear` - `Bulimit`, Fig. 17):
   :func:`tip_stiffnesses`, :func:`tip_model_x`, :func:`tip_model_distance`,
   :func:`tip_model_bundling_number`, :func:`tip_model_critical`.
 * Heuristic estimate of the crossing-to-bundling transition:
@@ -39,6 +39,9 @@ from numpy.polynomial import Polynomial
 from numpy.typing import ArrayLike
 from scipy.integrate import solve_ivp
 from scipy.optimize import minimize_scalar
+
+from .interactions import bending_coefficient
+from .scene import DEFAULT_EPS_A, DEFAULT_EPS_H
 
 __all__ = [
     "EPS_A_DEFAULT",
@@ -64,9 +67,9 @@ __all__ = [
     "bundling_instability_estimate",
 ]
 
-EPS_A_DEFAULT = 1e-3
+EPS_A_DEFAULT = DEFAULT_EPS_A
 """float: slenderness :math:`\\epsilon_a = a / L` used throughout the paper"""
-EPS_H_DEFAULT = 0.1
+EPS_H_DEFAULT = DEFAULT_EPS_H
 """float: relative spacing :math:`\\epsilon_h = h_0 / L` used throughout the paper"""
 
 TOY_MODEL_CRITICAL_B = 0.5
@@ -91,7 +94,7 @@ def log_factor(
     Returns:
         :class:`numpy.ndarray`: The factor :math:`\Lambda(d)`
     """
-    return 1 - np.log(eps_h * np.asarray(d, dtype=float)) / math.log(eps_a)
+    return bending_coefficient(d, eps_a, eps_h)
 
 
 def small_bu_coefficient(
@@ -116,7 +119,7 @@ def small_bu_coefficient(
     Returns:
         float: The coefficient :math:`c`
     """
-    return 1 / (1 - math.log(eps_h) / math.log(eps_a))
+    return 1 / float(bending_coefficient(1.0, eps_a, eps_h))
 
 
 def _solve_clamped_free(rhs: Polynomial) -> Polynomial:
@@ -528,7 +531,7 @@ def tip_model_critical(
     num_scan: int = 1001,
     xatol: float = 1e-12,
 ) -> tuple[float, float, float, float]:
-    r"""Largest Bundling number with a steady state in the tip model (Fig. 18).
+    r"""Largest Bundling number with a steady state in the tip model (Fig. 17).
 
     :math:`\mathrm{Bu}(y)` of :func:`tip_model_bundling_number` is maximised over
     :math:`-1/2 < y < 0`: a coarse scan locates the maximum, which is then refined by

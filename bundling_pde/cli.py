@@ -27,6 +27,7 @@ import json
 import math
 import sys
 from collections.abc import Sequence
+from pathlib import Path
 
 EXIT_FAILED = 1
 """int: exit status of a run that failed (solver instability, guard)"""
@@ -178,6 +179,22 @@ def build_parser() -> argparse.ArgumentParser:
     p_play.add_argument("run_file", help="HDF5 file written by `bundling-pde run`")
     p_play.add_argument("--out", default=None, help="folder for the pictures")
     p_play.add_argument("--movie", action="store_true", help="also write a movie")
+    p_play.add_argument(
+        "--html",
+        nargs="?",
+        const="",
+        default=None,
+        metavar="PATH",
+        help="also write an interactive 3D page (default: view.html in the folder)",
+    )
+    p_play.add_argument(
+        "--vtk",
+        nargs="?",
+        const="",
+        default=None,
+        metavar="DIR",
+        help="also write a ParaView time series, .vtp + .pvd (default: vtk/ in it)",
+    )
     return parser
 
 
@@ -277,7 +294,18 @@ def _cmd_continue(args, monitor) -> tuple[dict, None]:
 def _cmd_play(args, monitor) -> tuple[dict, None]:
     from .playback import play
 
-    return play(args.run_file, args.out, movie=bool(args.movie)), None
+    if args.html and Path(args.html).is_dir():
+        raise _UsageError(
+            f"--html must be the page's file name, {args.html} is a folder"
+        )
+    if args.vtk and Path(args.vtk).exists() and not Path(args.vtk).is_dir():
+        raise _UsageError(f"--vtk must be a folder, {args.vtk} is a file")
+    result = play(args.run_file, args.out, movie=bool(args.movie))
+    if args.html is not None or args.vtk is not None:
+        from .html_view import add_views
+
+        result = add_views(args.run_file, result, html=args.html, vtk=args.vtk)
+    return result, None
 
 
 COMMANDS = {

@@ -1,10 +1,7 @@
 """From a scene to a solved run: pick the PDE the scene needs, solve, summarise.
 
-"Leave out what a scene does not need" lives here: a symmetric ring of identical
-filaments (the paper's pair included) is solved as one filament with the reduced
-equation (:class:`~bundling_pde.reduced.RingPDE`); any other scene with the full
-:class:`~bundling_pde.model.BundlingPDE`. Terms that are off in the scene (repulsion,
-bending coupling) are skipped inside the PDE.
+The PDE comes from :func:`~bundling_pde.factory.make_pde` (re-exported here), which
+leaves out what a scene does not need.
 
 .. autosummary::
    :nosignatures:
@@ -23,26 +20,23 @@ import contextlib
 import logging
 import math
 import os
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from pathlib import Path
 from typing import Any
 
 import numpy as np
 
 from . import solver as _solver  # noqa: F401  (registers solver="rosenbrock")
-from .diagnostics import classify_regime, min_distance, winding_angle
+from .diagnostics import describe_state, validity
+from .factory import DEFAULT_GRID_POINTS, make_grid, make_pde
 from .interrupt import StepMonitor, StopTracker
-from .model import BundlingPDE, make_grid
-from .operators import clamped_free_operators
-from .reduced import RingPDE
+from .ring import RingPDE
 from .scene import Scene
 from .storage import RunWriter
 from .trackers import BendingEnergyTracker, DistanceTracker, SteadyStateTracker
 
 _logger = logging.getLogger(__name__)
 
-DEFAULT_GRID_POINTS = 128
-"""int: default number of grid points along the arclength"""
 MAX_GRID_POINTS = 2048
 r"""int: largest number of grid points. The round-off floor of the computed bending
 rate is about :math:`16\,\epsilon_{\rm mach} n^4 |\mathbf r|`: 0.06 for a unit
@@ -128,22 +122,6 @@ def check_memory(scene: Scene, grid_points: int, *, reduced: bool) -> None:
             f"grid_points = {grid_points} with {scene.num_filaments} filament(s) needs "
             f"about {need / 2**30:.3g} GiB, but {have / 2**30:.3g} GiB are available"
         )
-
-
-def make_pde(scene: Scene, *, reduce: bool | None = None) -> BundlingPDE | RingPDE:
-    """The PDE for `scene`: the reduced ring equation when it applies.
-
-    Args:
-        scene (:class:`~bundling_pde.scene.Scene`): the scene
-        reduce (bool or None): `None` reduces whenever the scene is a symmetric ring;
-            `True` insists (error if it is not); `False` always solves in full
-    """
-    ring = scene.ring_symmetry()
-    if reduce is None:
-        reduce = ring >= 2
-    if reduce:
-        return RingPDE(scene)
-    return BundlingPDE(scene)
 
 
 @dataclass
@@ -401,27 +379,40 @@ def steady_state(
 
 
 def summarize(eq, state) -> dict[str, Any]:
-    """JSON-ready summary of a state.
-
-    Keys: ``tip`` ([x, y] at s = 1 per filament, units of h0), ``bending_energy`` (per
-    filament), ``min_distance`` (units of h0; `None` for a single filament), ``regime``, ``winding`` (turn of each
-    pair's separation from base to tip, in units of pi), ``residual`` (max |dr/dt|),
-    ``grid_points``.
+    """JSON-ready summary of a state: the keys of
+    :func:`~bundling_pde.diagnostics.describe_state`, ``residual`` (max |dr/dt|) and
+    ``validity`` (:func:`~bundling_pde.diagnostics.validity`), ``hydrodynamics_model`` and
+    ``local_model_error`` (:func:`local_model_error`).
     """
     pos = eq.filament_positions(state)
-    residual = float(np.abs(eq.evolution_rate(state, 0).data).max())
-    tips = clamped_free_operators(pos.shape[-1]).tip_value(pos)  # at s = 1
-    d_min = min_distance(pos)
-    return {
-        "tip": [[float(x), float(y)] for x, y in tips],
-        "bending_energy": [float(e) for e in eq.bending_energy(state)],
-        "min_distance": float(d_min) if math.isfinite(d_min) else None,
-        "regime": classify_regime(pos),
-        "winding": [
-            winding_angle(pos, i, j) / np.pi
-            for i in range(len(pos))
-            for j in range(i + 1, len(pos))
-        ],
-        "residual": residual,
-        "grid_points": int(pos.shape[-1]),
-    }
+    out = describe_state(pos, eq.bending_energy(state))
+    out["residual"] = float(np.abs(eq.evolution_rate(state, 0).data).max())
+    out["validity"] = validity(pos, eq.scene.eps_a, eq.scene.eps_h)
+    out["hydrodynamics_model"] = eq.scene.hydrodynamics_model
+    out["local_model_error"] = local_model_error(eq.scene, pos)
+    return out
+
+
+NEWTON_ESTIMATE_LIMIT = 1024
+"""int: largest number of unknowns for which :func:`local_model_error` takes a Newton
+step of the nonlocal model (a dense solve)"""
+
+
+def local_model_error(scene: Scene, positions: np.ndarray) -> dict[str, Any] | None:
+    """An estimate of the error of the paper's local model at `positions` (N, 2, n).
+
+    For a scene of the local model with two or more filaments: one evaluation of the
+    nonlocal model (:meth:`~bundling_pde.nonlocal_model.NonlocalPDE.local_model_error`),
+    ``rate_difference`` relative to the local hydrodynamic terms, and, up to
+    :data:`NEWTON_ESTIMATE_LIMIT` unknowns, one Newton step of the nonlocal model
+    (``state_shift``, ``tip_shift``: the first-order change of a steady state).
+    `None` for one filament or a scene that is not local.
+    """
+    if scene.hydrodynamics_model != "local" or scene.num_filaments < 2:
+        return None
+    from .nonlocal_model import NonlocalPDE
+
+    eq = NonlocalPDE(replace(scene, hydrodynamics_model="nonlocal"))
+    data = np.asarray(positions, dtype=float).reshape(2 * scene.num_filaments, -1)
+    newton = data.size <= NEWTON_ESTIMATE_LIMIT
+    return eq.local_model_error(data, newton=newton)

@@ -27,6 +27,8 @@ signed: a negative value is counter-rotation. The scene file is TOML::
 
     [hydrodynamics]      # optional
     bending_coupling = true
+    model = "local"      # or "nonlocal", "rotlet", "stokeslet", "straight"
+                         # (bundling_pde.nonlocal_model)
 
 A symmetric ring (paper, Sec. N filaments) may replace the ``[[filament]]`` tables by
 one ``[ring]`` table, giving either the per-filament number ``bu`` of the general
@@ -58,6 +60,8 @@ DEFAULT_EPS_A = 1e-3
 """float: filament radius over length used throughout the paper"""
 DEFAULT_EPS_H = 0.1
 """float: base spacing over length used throughout the paper"""
+HYDRODYNAMICS_MODELS = ("local", "nonlocal", "rotlet", "stokeslet", "straight")
+"""tuple: values of ``[hydrodynamics] model`` (see :mod:`bundling_pde.nonlocal_model`)"""
 
 
 @dataclass(frozen=True)
@@ -78,13 +82,11 @@ class Repulsion:
             = k \, \frac{q V(d)}{d^2} (\mathbf{r}_i - \mathbf{r}_j),
 
     with strength :math:`k`. The paper does not give its prefactor. The default
-    :math:`k = 3000` keeps the filaments apart as the paper reports (never closer
-    than three radii): at n = 128 the Bu = 60 bundle holds d_min = 3.6 radii and
-    the Bu = 30 crossing about 7 radii. The repulsion sets the radius of the bundle,
-    so a weaker one (k = 100) squeezes it to about 1.3 radii, where the bending
-    coefficient :math:`1 - \ln(\epsilon_h d)/\ln\epsilon_a` nearly vanishes and the
-    wrapping (about 13 turns) is no longer resolved on 128 points (measured,
-    README "Repulsion").
+    :math:`k = 3000` is our calibration: it keeps the filaments apart as the paper
+    reports (never closer than three radii). The repulsion sets the radius of the
+    bundle; a weaker one squeezes it towards one radius, where the bending
+    coefficient :math:`1 - \ln(\epsilon_h d)/\ln\epsilon_a` nearly vanishes (the
+    study is in the README, section "Repulsion").
 
     Args:
         q (float): exponent of the potential (the paper: 4; it also tried 6)
@@ -132,6 +134,11 @@ class Scene:
             Whether the stokeslet term
             :math:`-\ln(\epsilon_h d)/\ln(\epsilon_a)\,\partial_s^4 \mathbf{r}_j`
             is included.
+        hydrodynamics_model (str):
+            ``"local"`` (the paper's PDE) or a form of the line integrals of
+            :mod:`~bundling_pde.nonlocal_model`: ``"nonlocal"`` (both kernels),
+            ``"rotlet"`` or ``"stokeslet"`` (only that one nonlocal), ``"straight"``
+            (the finite-length straight-line integrals).
     """
 
     bases: np.ndarray
@@ -140,6 +147,7 @@ class Scene:
     eps_h: float = DEFAULT_EPS_H
     repulsion: Repulsion | None = field(default_factory=Repulsion)
     bending_coupling: bool = True
+    hydrodynamics_model: str = "local"
 
     def __post_init__(self):
         bases = _real_array("bases", self.bases)
@@ -186,6 +194,11 @@ class Scene:
                         f"closer than two filament radii (2 eps_a/eps_h = "
                         f"{2 * radius:g}): the filaments would overlap"
                     )
+        if self.hydrodynamics_model not in HYDRODYNAMICS_MODELS:
+            raise ValueError(
+                f"hydrodynamics.model must be one of {list(HYDRODYNAMICS_MODELS)}, "
+                f"got {self.hydrodynamics_model!r}"
+            )
         if self.repulsion is not None and not isinstance(self.repulsion, Repulsion):
             raise TypeError(
                 f"repulsion must be a Repulsion or None, got {self.repulsion!r}"
@@ -321,6 +334,8 @@ class Scene:
             ],
             "hydrodynamics": {"bending_coupling": self.bending_coupling},
         }
+        if self.hydrodynamics_model != "local":
+            data["hydrodynamics"]["model"] = self.hydrodynamics_model
         if self.repulsion is not None:
             data["repulsion"] = {
                 "q": self.repulsion.q,
@@ -349,7 +364,10 @@ class Scene:
             "",
         ]
         coupling = "true" if self.bending_coupling else "false"
-        lines += ["[hydrodynamics]", f"bending_coupling = {coupling}", ""]
+        lines += ["[hydrodynamics]", f"bending_coupling = {coupling}"]
+        if self.hydrodynamics_model != "local":
+            lines.append(f"model = {self.hydrodynamics_model!r}")
+        lines.append("")
         return "\n".join(lines)
 
     def ring_symmetry(self, *, tol: float = 1e-9) -> int:
@@ -453,24 +471,28 @@ def _repulsion_from_dict(rep) -> Repulsion:
     return Repulsion(**{k: float(v) for k, v in rep.items()})
 
 
-def _hydrodynamics_from_dict(hyd) -> dict[str, bool]:
-    """The ``[hydrodynamics]`` table: key bending_coupling."""
+def _hydrodynamics_from_dict(hyd) -> dict[str, Any]:
+    """The ``[hydrodynamics]`` table: keys bending_coupling and model."""
+    allowed = ["bending_coupling", "model"]
     if not isinstance(hyd, dict):
         raise ValueError(
-            f"hydrodynamics: must be a table with key bending_coupling, got {hyd!r}"
+            f"hydrodynamics: must be a table with keys {allowed}, got {hyd!r}"
         )
-    unknown = set(hyd) - {"bending_coupling"}
+    unknown = set(hyd) - set(allowed)
     if unknown:
         raise ValueError(
-            f"hydrodynamics: unknown key(s) {sorted(unknown)}; allowed: ['bending_coupling']"
+            f"hydrodynamics: unknown key(s) {sorted(unknown)}; allowed: {allowed}"
         )
-    if "bending_coupling" not in hyd:
-        return {}
-    if not isinstance(hyd["bending_coupling"], bool):
-        raise ValueError(
-            f"hydrodynamics.bending_coupling must be true/false, got {hyd['bending_coupling']!r}"
-        )
-    return {"bending_coupling": hyd["bending_coupling"]}
+    out: dict[str, Any] = {}
+    if "bending_coupling" in hyd:
+        if not isinstance(hyd["bending_coupling"], bool):
+            raise ValueError(
+                f"hydrodynamics.bending_coupling must be true/false, got {hyd['bending_coupling']!r}"
+            )
+        out["bending_coupling"] = hyd["bending_coupling"]
+    if "model" in hyd:
+        out["hydrodynamics_model"] = hyd["model"]
+    return out
 
 
 def _ring_from_dict(ring) -> tuple[np.ndarray, np.ndarray]:

@@ -41,6 +41,7 @@ import numpy as np
 from pde import FileStorage
 from pde.trackers.base import TrackerBase
 
+from .factory import make_pde
 from .scene import Scene
 
 FORMAT = "bundling_pde.run/1"
@@ -357,7 +358,7 @@ class StoredRun:
     @property
     def bending_energy(self) -> np.ndarray:
         """:class:`numpy.ndarray`: bending energy, shape (times, N)"""
-        from .model import bending_energy
+        from .base import bending_energy
 
         return np.array([bending_energy(p, self.scene.bases) for p in self.positions])
 
@@ -420,8 +421,6 @@ def load_run(path: str | Path) -> StoredRun:
         ValueError: if the file is missing, damaged or was not written by
             bundling_pde
     """
-    from .run import make_pde
-
     path = Path(path)
     count, status = _check_run_file(path)
     try:

@@ -4,12 +4,12 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
-from pde import CallbackTracker
 
 from bundling_pde.diagnostics import pair_distances, winding_angle
 from bundling_pde.protocols import ProtocolPDE, RotationProtocol
 from bundling_pde.run import make_pde, solve_scene
 from bundling_pde.scene import Scene
+from bundling_pde.trackers import WindingTracker
 
 
 def test_protocol_is_piecewise_constant_and_validated():
@@ -32,12 +32,8 @@ def test_protocol_is_piecewise_constant_and_validated():
 
 
 def winding_record(eq, scene, t_end, pairs, n=48, state=None):
-    rec = []
-
-    def record(s, t):
-        pos = eq.filament_positions(s)
-        rec.append([t] + [abs(winding_angle(pos, i, j)) / np.pi for i, j in pairs])
-
+    """Rows (t, |winding| / pi of each pair) every 0.005 of a run (WindingTracker)."""
+    tracker = WindingTracker(eq, 0.005, pairs=pairs)
     solve_scene(
         scene,
         t_end,
@@ -45,9 +41,9 @@ def winding_record(eq, scene, t_end, pairs, n=48, state=None):
         eq=eq,
         state=state,
         interval=0.01,
-        trackers=[CallbackTracker(record, 0.005)],
+        trackers=[tracker],
     )
-    return np.array(rec)
+    return np.c_[tracker.times, tracker.windings]
 
 
 def test_run_and_tumble_bundles_and_unbundles_repeatedly():
@@ -81,7 +77,7 @@ def test_unbundling_is_faster_than_bundling():
 
 
 def test_one_reversed_filament_of_six_stays_in_the_bundle():
-    """N = 6 at Bu_j = 40 with one motor reversed (Fig. 13a): the rotlet on a filament
+    """N = 6 at Bu_j = 40 with one motor reversed (Fig. 12a): the rotlet on a filament
     carries the source's Bu, so the reversed filament still feels the swirl of the
     five others and ends in a steady state still wound and in contact (measured
     0.038-0.039 h0, 6.9-7.0 pi at n = 64, 96), unlike the pair, which separates."""
@@ -107,7 +103,7 @@ def test_one_reversed_filament_of_six_stays_in_the_bundle():
 
 
 def test_asymmetric_closest_pair_bundles_first_then_with_the_third():
-    """Paper Fig. 11, bases [0, -0.05 L], [0, 0.25 L], [0, 0.05 L] at Bu = 30, read
+    """Paper Fig. 10, bases [0, -0.05 L], [0, 0.25 L], [0, 0.05 L] at Bu = 30, read
     with eps_h = 0.3 (the largest spacing, h0 = 0.3 L; see scripts/n_filaments.py):
     filaments 1 and 3 (closest) cross and bundle first, then filament 2 bundles with
     both (every pair wound by 3 pi or more)."""

@@ -36,7 +36,7 @@ def check_default_scene(result, out):
 
 
 def check_two_filaments(result, out):
-    """Fig. 7: bent at Bu = 2, crossing at 10 and 30, bundled at 45 and 60."""
+    """Fig. 6: bent at Bu = 2, crossing at 10 and 30, bundled at 45 and 60."""
     regimes = {bu: r["regime"] for bu, r in result.items()}
     assert regimes == {
         2.0: "bent",
@@ -70,16 +70,81 @@ def check_unbundling(result, out):
     start, end = r["distance_mixed"]
     assert start < 0.1 < 0.5 < end
     assert r["t_separate"] < r["t_bundle"]
+    # the separated pair is deflected by ~4.8 h0 = 0.48 L: beyond small slopes
+    assert r["final"]["validity"]["verdict"] == "outside small-slope assumption"
+    assert r["final"]["validity"]["max_slope"] > 0.3
 
 
 def check_n_filaments(result, out):
-    """Fig. 11: the closest pair (1, 3) bundles first, then filament 2 with both."""
+    """Fig. 10: the closest pair (1, 3) bundles first, then filament 2 with both."""
     ev = result["asymmetric"]["events"]
     assert ev["bundle 1-3"] < ev["bundle 1-2"] and ev["bundle 1-3"] < ev["bundle 2-3"]
     assert ev["cross 1-3"] < ev["cross 1-2"] and ev["cross 1-3"] < ev["cross 2-3"]
 
 
+def check_nonlocal_error_map(result, out):
+    """At eps_h = 0.1 the nonlocal pair crosses later and bends less (issue 15)."""
+    rows = {r["model"]: r for r in result}
+    assert rows["nonlocal"]["bu_c"] > 1.2 * rows["local"]["bu_c"]
+    assert rows["nonlocal"]["E_b(1)"] < 0.9 * rows["local"]["E_b(1)"]
+
+
+def check_nonlocal_experiments(result, out):
+    """At h0/L = 0.1 (L = 180 mm) the nonlocal onset lies above the local one."""
+    rows = {r["model"]: r for r in result}
+    assert rows["nonlocal"]["bu_c"] > 1.1 * rows["local"]["bu_c"]
+
+
+def check_nonlocal_regimes(result, out):
+    """Bu = 2 is bent in both models, with less bending energy in the nonlocal one."""
+    loc, nonloc = result[("local", 2.0)], result[("nonlocal", 2.0)]
+    assert loc["regime"] == nonloc["regime"] == "bent"
+    assert nonloc["bending_energy"][0] < 0.9 * loc["bending_energy"][0]
+
+
+def check_scene_schematic(result, out):
+    """Fig. 8 drawn from its scene file: six bases on the circle of diameter h0, each
+    turning at Bu_j = Bu_N / (N - 1) = 8; Fig. 2: the pair one h0 apart."""
+    ring, pair = result["ring"], result["pair"]
+    assert np.allclose(np.hypot(*ring.bases.T), 0.5)
+    assert np.allclose(ring.bundling_number, 8.0)
+    assert np.hypot(*(pair.bases[1] - pair.bases[0])) == pytest.approx(1.0)
+    assert (out / "scene_ring.png").stat().st_size > 0
+
+
+def check_ansatz_shapes(result, out):
+    """Fig. 14: the ansatz follows the numerical shape closely at Bu = 1 (to 0.3% of
+    h0) and less well at Bu = 2, nearer the fold."""
+    assert result[1.0]["x_error"] < 3e-3 and result[1.0]["y_error"] < 3e-3
+    assert result[2.0]["x_error"] > result[1.0]["x_error"]
+    assert 0.7 < result[1.0]["critical"][0] < 0.8  # closest approach near s = 3/4
+
+
+def check_toy_model(result, out):
+    """Fig. 16: the force balance B = d sqrt(1 - d^2) peaks at B = 1/2, d = 1/sqrt 2;
+    from rest the cylinders settle below it and collapse above it."""
+    assert result["b_max"] == pytest.approx(0.5, abs=1e-4)
+    assert result["d_at_max"] == pytest.approx(2**-0.5, abs=5e-3)
+    assert result["residual_shown"] < 1e-12  # the drawn state is steady
+    assert result["fates"] == {0.3: "steady", 0.45: "steady", 0.55: "collapse"}
+
+
+def check_unbundling_study(result, out):
+    """N = 6 in the Bu_N reading (Bu_j = 8, a crossing start): the two opposite
+    reversed filaments separate from the others (closest distance past 0.2 h0)."""
+    r = result["Bu_N = 40"]["N=6 two opposite"]
+    assert r["distance"][0] < 0.2 < r["distance"][1]
+    assert 0 < r["t_separate"] < 0.6
+
+
 CHECKS = {
+    "nonlocal_error_map": check_nonlocal_error_map,
+    "nonlocal_experiments": check_nonlocal_experiments,
+    "nonlocal_regimes": check_nonlocal_regimes,
+    "ansatz_shapes": check_ansatz_shapes,
+    "toy_model": check_toy_model,
+    "unbundling_study": check_unbundling_study,
+    "scene_schematic": check_scene_schematic,
     "n_filaments": check_n_filaments,
     "unbundling": check_unbundling,
     "default_scene": check_default_scene,
