@@ -258,7 +258,7 @@ class NonlocalPDE(BundlingPDE):
                     float(bu[j]),
                     scene.eps_h,
                     c_stk,
-                    rot_mode,
+                    rot_mode if bu[j] != 0 else 0,  # no rotlet of a still filament
                     stk_mode,
                     xg,
                     wg,

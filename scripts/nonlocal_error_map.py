@@ -33,6 +33,7 @@ OUT = Path(__file__).parents[1] / "output"
 EPS_H = (0.02, 0.05, 0.1, 0.2, 0.3)
 EPS_A = (1e-3, 1e-4, 2.5e-3)
 MODELS = ("local", "rotlet", "stokeslet", "nonlocal", "straight")
+KEYS = ("bu_c", "E_b(1)", "E_b(2)", "tip(1)", "tip(2)")
 QUICK = {
     "eps_h": (0.1,),
     "eps_a": (1e-3,),
@@ -120,6 +121,42 @@ def relative(rows: list[dict], model: str, key: str) -> dict:
     return out
 
 
+def markdown(rows: list[dict]) -> str:
+    """Tables of the relative differences (percent) from the local model."""
+    models = ("rotlet", "stokeslet", "nonlocal", "straight")
+    rel = {(m, k): relative(rows, m, k) for m in models for k in KEYS}
+    table = {(r["eps_a"], r["eps_h"], r["model"]): r for r in rows}
+    keys = sorted({(a, h) for (a, h, m) in table if m == "local"})
+    lines = [
+        "| eps_a | eps_h | Bu_c local (onset) | rotlet | stokeslet | both | straight |",
+        "|---|---|---|---|---|---|---|",
+    ]
+    for a, h in keys:
+        loc = table[(a, h, "local")]
+        cells = [
+            f"{100 * rel[(m, 'bu_c')].get((a, h), math.nan):+.1f}%" for m in models
+        ]
+        lines.append(
+            f"| {a:g} | {h:g} | {loc['bu_c']:.3f} ({loc['onset']}) | "
+            + " | ".join(cells)
+            + " |"
+        )
+    lines += [
+        "",
+        "| eps_a | eps_h | E_b(1) both (rot, stk, straight) | E_b(2) both (rot, stk,"
+        " straight) | tip(1) both (rot, stk, straight) | tip(2) both |",
+        "|---|---|---|---|---|---|",
+    ]
+    for a, h in keys:
+        cells = []
+        for k in ("E_b(1)", "E_b(2)", "tip(1)"):
+            v = [100 * rel[(m, k)].get((a, h), math.nan) for m in models]
+            cells.append(f"{v[2]:+.1f}% ({v[0]:+.1f}, {v[1]:+.1f}, {v[3]:+.1f})")
+        cells.append(f"{100 * rel[('nonlocal', 'tip(2)')].get((a, h), math.nan):.1f}%")
+        lines.append(f"| {a:g} | {h:g} | " + " | ".join(cells) + " |")
+    return "\n".join(lines) + "\n"
+
+
 def main(
     eps_h=EPS_H,
     eps_a=EPS_A,
@@ -144,7 +181,8 @@ def main(
                 rows.append(row)
                 with path.open("a") as fh:
                     fh.write(json.dumps(row) + "\n")
-    keys = ("bu_c", "E_b(1)", "E_b(2)", "tip(1)")
+    (out / f"nonlocal_error_map_n{grid_points}.md").write_text(markdown(rows))
+    keys = KEYS
     fig, axes = plt.subplots(1, len(keys), figsize=(4.2 * len(keys), 4))
     styles = {"nonlocal": "-", "rotlet": "--", "stokeslet": ":", "straight": "-."}
     colours = dict(zip(EPS_A, ("C0", "C1", "C2"), strict=True))
