@@ -183,10 +183,11 @@ def main(
                     fh.write(json.dumps(row) + "\n")
     (out / f"nonlocal_error_map_n{grid_points}.md").write_text(markdown(rows))
     keys = KEYS
-    fig, axes = plt.subplots(1, len(keys), figsize=(4.2 * len(keys), 4))
+    fig, grid = plt.subplots(2, 3, figsize=(13, 8))
+    axes = grid.ravel()
     styles = {"nonlocal": "-", "rotlet": "--", "stokeslet": ":", "straight": "-."}
     colours = dict(zip(EPS_A, ("C0", "C1", "C2"), strict=True))
-    for ax, key in zip(axes, keys, strict=True):
+    for ax, key in zip(axes, keys, strict=False):
         for model, ls in styles.items():
             if model not in models:
                 continue
@@ -206,8 +207,15 @@ def main(
                     )
         ax.axhline(0, color="k", lw=0.5)
         ax.axvline(0.09, color="grey", lw=0.5)
-        ax.set(xlabel=r"$\epsilon_h = h_0/L$", title=f"{key}: nonlocal / local - 1 (%)")
-    axes[0].legend(fontsize=6)
+        what = (
+            "|model - local| / |local - base|"
+            if key.startswith("tip")
+            else "model / local - 1"
+        )
+        ax.set(xlabel=r"$\epsilon_h = h_0/L$", title=f"{key}: {what} (%)")
+    handles, labels = axes[0].get_legend_handles_labels()
+    axes[-1].axis("off")
+    axes[-1].legend(handles, labels, fontsize=8, loc="center")
     fig.tight_layout()
     save_figure(fig, out / f"nonlocal_error_map_n{grid_points}.png")
     return rows

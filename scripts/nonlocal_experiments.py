@@ -21,29 +21,41 @@ import matplotlib.pyplot as plt
 
 from bundling_pde import dimensional as dim
 from bundling_pde.plotting import save_figure
-from bundling_pde.scene import Scene
+from bundling_pde.scene import Repulsion, Scene
 
 sys.path.insert(0, str(Path(__file__).parent))
 from nonlocal_error_map import crossing_onset  # noqa: E402
 
 OUT = Path(__file__).parents[1] / "output"
+REPULSION = Repulsion()  # the default calibration k = 3000
 H0 = (10e-3, 12.5e-3, 15e-3, 17.5e-3, 20e-3, 25e-3)
 QUICK = {"h0": (18e-3,), "sets": 1, "grid_points": 16}
 
 
-def critical_bu(eps_h: float, eps_a: float, model: str, grid_points: int) -> dict:
+def critical_bu(
+    eps_h: float, eps_a: float, model: str, grid_points: int, repulsion=REPULSION
+) -> dict:
     """The crossing onset (see ``nonlocal_error_map.crossing_onset``)."""
     scene = Scene.two_filaments(
-        1.0, eps_h=eps_h, eps_a=eps_a, hydrodynamics_model=model
+        1.0, eps_h=eps_h, eps_a=eps_a, hydrodynamics_model=model, repulsion=repulsion
     )
     return crossing_onset(scene, grid_points)
 
 
-def main(h0=H0, sets: int = 4, grid_points: int = 64, out: Path = OUT) -> list[dict]:
-    """Compute missing rows, draw the figure; return all rows."""
+def main(
+    h0=H0,
+    sets: int = 4,
+    grid_points: int = 64,
+    repulsion_strength: float = REPULSION.strength,
+    out: Path = OUT,
+) -> list[dict]:
+    """Compute missing rows, draw the figure; return all rows. A repulsion strength
+    other than the default is written to files with the suffix ``_k{strength}``."""
     out = Path(out)
     out.mkdir(parents=True, exist_ok=True)
-    path = out / f"nonlocal_experiments_n{grid_points}.jsonl"
+    repulsion = Repulsion(strength=repulsion_strength)
+    suffix = "" if repulsion == REPULSION else f"_k{repulsion_strength:g}"
+    path = out / f"nonlocal_experiments_n{grid_points}{suffix}.jsonl"
     rows = (
         [json.loads(x) for x in path.read_text().splitlines() if x]
         if path.exists()
@@ -56,7 +68,9 @@ def main(h0=H0, sets: int = 4, grid_points: int = 64, out: Path = OUT) -> list[d
                 if (fs.L, fs.a, h, model) in done:
                     continue
                 row = {"L": fs.L, "a": fs.a, "h0": h, "model": model}
-                row.update(critical_bu(h / fs.L, fs.a / fs.L, model, grid_points))
+                row.update(
+                    critical_bu(h / fs.L, fs.a / fs.L, model, grid_points, repulsion)
+                )
                 rows.append(row)
                 with path.open("a") as fh:
                     fh.write(json.dumps(row) + "\n")
@@ -84,15 +98,17 @@ def main(h0=H0, sets: int = 4, grid_points: int = 64, out: Path = OUT) -> list[d
                     color=f"C{k}",
                     label=f"{fs.label}, {model}",
                 )
-    ax.set(xlabel="$h_0/L$", ylabel="$\\mathrm{Bu}_c$ (crossing fold)")
+    ax.set(xlabel="$h_0/L$", ylabel="$\\mathrm{Bu}_c$ (fold, or winding $3\\pi/4$)")
     ax.legend(fontsize=6)
     fig.tight_layout()
-    save_figure(fig, out / f"nonlocal_experiments_n{grid_points}.png")
+    ax.set_title(f"repulsion k = {repulsion_strength:g}", fontsize=9)
+    save_figure(fig, out / f"nonlocal_experiments_n{grid_points}{suffix}.png")
     return rows
 
 
 if __name__ == "__main__":
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--grid-points", type=int, default=64)
+    parser.add_argument("--repulsion", type=float, default=REPULSION.strength)
     args = parser.parse_args()
-    main(grid_points=args.grid_points)
+    main(grid_points=args.grid_points, repulsion_strength=args.repulsion)
