@@ -224,5 +224,7 @@ def main(
 if __name__ == "__main__":
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--grid-points", type=int, default=128)
+    parser.add_argument("--eps-h", type=float, nargs="+", default=list(EPS_H))
+    parser.add_argument("--eps-a", type=float, nargs="+", default=list(EPS_A))
     args = parser.parse_args()
-    main(grid_points=args.grid_points)
+    main(eps_h=args.eps_h, eps_a=args.eps_a, grid_points=args.grid_points)
