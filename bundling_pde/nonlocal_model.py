@@ -78,7 +78,8 @@ d}_0 (\hat{\mathbf d}_0 \cdot \mathbf F_0)] / (2 \ln(1/\epsilon_a))`, which vani
 straight-line part plus the remainder :math:`\int_0^1 [K(s_k, s') - K_0(s_k, s')] ds'`,
 integrated by Gauss-Legendre panels (``order`` nodes each) graded geometrically toward
 :math:`s_k`: a central panel :math:`|\Delta| \le a/2`, then panels whose length equals
-their distance from :math:`s_k`, capped at ``max_panel`` grid spacings. The panels are
+their distance from :math:`s_k`, all capped at ``max_panel`` grid spacings (so that the
+interpolated densities are resolved too). The panels are
 symmetric about :math:`s_k` (except where an end clips them), so the odd first-order
 Taylor term of the remainder cancels. :math:`\mathbf r_j` and :math:`\mathbf F_j =
 -D_4 (\mathbf r_j - \mathbf r_{j,0})` are interpolated between grid points by local
@@ -556,7 +557,7 @@ def _pair_kernel(
             continue
         # ---- panels graded toward s: central |D| <= a/2, then length = distance
         npan = 0
-        c0 = 0.5 * a
+        c0 = min(0.5 * a, 0.5 * max_len)
         lo[npan] = max(0.0, s - c0)
         hi[npan] = min(1.0, s + c0)
         npan += 1
