@@ -80,6 +80,9 @@ def main(
         band - 0.2, band + 0.2, color="0.85", label="experiments 2.15 $\\pm$ 0.2"
     )
     ax.axvline(dim.EPS_H_VALIDITY, color="k", ls=":", label="$h_0/L = 0.09$")
+    ax.axhline(
+        2.108, color="k", lw=0.8, label="paper's local Bu_c (eps_h = 0.1, eps_a = 1e-3)"
+    )
     for k, fs in enumerate(dim.PAPER_FILAMENT_SETS[:sets]):
         for model, ls in (("local", "--"), ("nonlocal", "-")):
             pts = sorted(
