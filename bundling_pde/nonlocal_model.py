@@ -321,9 +321,11 @@ class NonlocalPDE(BundlingPDE):
     # -- Jacobian -----------------------------------------------------------------------
     def jacobian(self, state_data: np.ndarray, t: float = 0) -> sparse.csc_matrix:
         r"""Jacobian :math:`\partial \dot{\mathbf r} / \partial \mathbf r` of the
-        flattened state (the ordering of ``state.data.ravel()``). The pair blocks are
-        dense, so with two or more filaments it is stored as a full matrix (a fixed
-        pattern, so that factorisers analysing the pattern once see the same one)."""
+        flattened state (the ordering of ``state.data.ravel()``). With a nonlocal kernel
+        the pair blocks are dense, so with two or more filaments it is stored as a full
+        matrix; the local and straight-line forms keep the seven bands of the fourth
+        difference in every block. The pattern is fixed, so that factorisers analysing
+        it once see the same one every step."""
         scene = self.scene
         nf = scene.num_filaments
         data = np.asarray(state_data, dtype=float)
@@ -374,12 +376,29 @@ class NonlocalPDE(BundlingPDE):
                         add_diag(pa, c, pb, c2, -g)
                         add_diag(pb, c, pb, c2, g)
                         add_diag(pb, c, pa, c2, -g)
+        if "nonlocal" not in (self.rotlet, self.stokeslet):
+            # local and straight-line forms couple only the fourth difference's bands
+            rows, cols = self._banded_pattern(nf, n)
+            return sparse.csc_matrix(
+                (full[rows, cols], (rows, cols)), shape=(size, size)
+            )
         # every filament is coupled to every other: the pattern is the full matrix
         indptr = np.arange(0, size * size + 1, size)
         indices = np.tile(np.arange(size), size)
         return sparse.csc_matrix(
             (full.ravel(order="F"), indices, indptr), shape=(size, size)
         )
+
+    def _banded_pattern(self, nf: int, n: int) -> tuple[np.ndarray, np.ndarray]:
+        """Rows and columns of every entry within three points of the diagonal of
+        every (filament, component) block."""
+        key = ("banded-pattern", nf, n)
+        if key not in self._cache:
+            idx = np.arange(n)
+            band = np.abs(idx[:, None] - idx[None, :]) <= 3
+            mask = np.kron(np.ones((2 * nf, 2 * nf), dtype=bool), band)
+            self._cache[key] = np.nonzero(mask)
+        return self._cache[key]
 
     # -- diagnostics --------------------------------------------------------------------
     def local_model_error(self, data: np.ndarray, *, newton: bool = True) -> dict:

@@ -140,12 +140,16 @@ def test_quadrature_converges_at_close_approach(d):
     assert slope([32, 64], errors[:2]) < -5
 
 
-def test_jacobian_matches_finite_differences():
+@pytest.mark.parametrize("form", ["nonlocal", "straight"])
+def test_jacobian_matches_finite_differences(form):
     """Directional derivatives of the full nonlocal right-hand side (without the
-    pointwise repulsion, so that the hydrodynamic part is checked alone)."""
+    pointwise repulsion, so that the hydrodynamic part is checked alone); the
+    straight-line model keeps the banded pattern of the local one."""
     n = 32
     scene = Scene.two_filaments(4.0, repulsion=None)
-    eq = NonlocalPDE(scene)
+    eq = NonlocalPDE(scene, rotlet=form, stokeslet=form)
+    nnz = eq.jacobian(bent_pair(n)).nnz
+    assert nnz == (4 * n) ** 2 if form == "nonlocal" else nnz < 16 * 7 * n
     data = bent_pair(n)
     jac = eq.jacobian(data)
     s = (np.arange(n) + 0.5) / n
