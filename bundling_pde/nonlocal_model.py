@@ -78,7 +78,8 @@ d}_0 (\hat{\mathbf d}_0 \cdot \mathbf F_0)] / (2 \ln(1/\epsilon_a))`, which vani
 straight-line part plus the remainder :math:`\int_0^1 [K(s_k, s') - K_0(s_k, s')] ds'`,
 integrated by Gauss-Legendre panels (``order`` nodes each) graded geometrically toward
 :math:`s_k`: a central panel :math:`|\Delta| \le a/2`, then panels whose length equals
-their distance from :math:`s_k`, capped at ``max_panel`` grid spacings. The panels are
+their distance from :math:`s_k`, all capped at ``max_panel`` grid spacings (so that the
+interpolated densities are resolved too). The panels are
 symmetric about :math:`s_k` (except where an end clips them), so the odd first-order
 Taylor term of the remainder cancels. :math:`\mathbf r_j` and :math:`\mathbf F_j =
 -D_4 (\mathbf r_j - \mathbf r_{j,0})` are interpolated between grid points by local
@@ -258,7 +259,7 @@ class NonlocalPDE(BundlingPDE):
                     float(bu[j]),
                     scene.eps_h,
                     c_stk,
-                    rot_mode,
+                    rot_mode if bu[j] != 0 else 0,  # no rotlet of a still filament
                     stk_mode,
                     xg,
                     wg,
@@ -320,9 +321,11 @@ class NonlocalPDE(BundlingPDE):
     # -- Jacobian -----------------------------------------------------------------------
     def jacobian(self, state_data: np.ndarray, t: float = 0) -> sparse.csc_matrix:
         r"""Jacobian :math:`\partial \dot{\mathbf r} / \partial \mathbf r` of the
-        flattened state (the ordering of ``state.data.ravel()``). The pair blocks are
-        dense, so with two or more filaments it is stored as a full matrix (a fixed
-        pattern, so that factorisers analysing the pattern once see the same one)."""
+        flattened state (the ordering of ``state.data.ravel()``). With a nonlocal kernel
+        the pair blocks are dense, so with two or more filaments it is stored as a full
+        matrix; the local and straight-line forms keep the seven bands of the fourth
+        difference in every block. The pattern is fixed, so that factorisers analysing
+        it once see the same one every step."""
         scene = self.scene
         nf = scene.num_filaments
         data = np.asarray(state_data, dtype=float)
@@ -373,12 +376,29 @@ class NonlocalPDE(BundlingPDE):
                         add_diag(pa, c, pb, c2, -g)
                         add_diag(pb, c, pb, c2, g)
                         add_diag(pb, c, pa, c2, -g)
+        if "nonlocal" not in (self.rotlet, self.stokeslet):
+            # local and straight-line forms couple only the fourth difference's bands
+            rows, cols = self._banded_pattern(nf, n)
+            return sparse.csc_matrix(
+                (full[rows, cols], (rows, cols)), shape=(size, size)
+            )
         # every filament is coupled to every other: the pattern is the full matrix
         indptr = np.arange(0, size * size + 1, size)
         indices = np.tile(np.arange(size), size)
         return sparse.csc_matrix(
             (full.ravel(order="F"), indices, indptr), shape=(size, size)
         )
+
+    def _banded_pattern(self, nf: int, n: int) -> tuple[np.ndarray, np.ndarray]:
+        """Rows and columns of every entry within three points of the diagonal of
+        every (filament, component) block."""
+        key = ("banded-pattern", nf, n)
+        if key not in self._cache:
+            idx = np.arange(n)
+            band = np.abs(idx[:, None] - idx[None, :]) <= 3
+            mask = np.kron(np.ones((2 * nf, 2 * nf), dtype=bool), band)
+            self._cache[key] = np.nonzero(mask)
+        return self._cache[key]
 
     # -- diagnostics --------------------------------------------------------------------
     def local_model_error(self, data: np.ndarray, *, newton: bool = True) -> dict:
@@ -556,7 +576,7 @@ def _pair_kernel(
             continue
         # ---- panels graded toward s: central |D| <= a/2, then length = distance
         npan = 0
-        c0 = 0.5 * a
+        c0 = min(0.5 * a, 0.5 * max_len)
         lo[npan] = max(0.0, s - c0)
         hi[npan] = min(1.0, s + c0)
         npan += 1

@@ -33,6 +33,7 @@ OUT = Path(__file__).parents[1] / "output"
 EPS_H = (0.02, 0.05, 0.1, 0.2, 0.3)
 EPS_A = (1e-3, 1e-4, 2.5e-3)
 MODELS = ("local", "rotlet", "stokeslet", "nonlocal", "straight")
+KEYS = ("bu_c", "E_b(1)", "E_b(2)", "tip(1)", "tip(2)")
 QUICK = {
     "eps_h": (0.1,),
     "eps_a": (1e-3,),
@@ -120,6 +121,42 @@ def relative(rows: list[dict], model: str, key: str) -> dict:
     return out
 
 
+def markdown(rows: list[dict]) -> str:
+    """Tables of the relative differences (percent) from the local model."""
+    models = ("rotlet", "stokeslet", "nonlocal", "straight")
+    rel = {(m, k): relative(rows, m, k) for m in models for k in KEYS}
+    table = {(r["eps_a"], r["eps_h"], r["model"]): r for r in rows}
+    keys = sorted({(a, h) for (a, h, m) in table if m == "local"})
+    lines = [
+        "| eps_a | eps_h | Bu_c local (onset) | rotlet | stokeslet | both | straight |",
+        "|---|---|---|---|---|---|---|",
+    ]
+    for a, h in keys:
+        loc = table[(a, h, "local")]
+        cells = [
+            f"{100 * rel[(m, 'bu_c')].get((a, h), math.nan):+.1f}%" for m in models
+        ]
+        lines.append(
+            f"| {a:g} | {h:g} | {loc['bu_c']:.3f} ({loc['onset']}) | "
+            + " | ".join(cells)
+            + " |"
+        )
+    lines += [
+        "",
+        "| eps_a | eps_h | E_b(1) both (rot, stk, straight) | E_b(2) both (rot, stk,"
+        " straight) | tip(1) both (rot, stk, straight) | tip(2) both |",
+        "|---|---|---|---|---|---|",
+    ]
+    for a, h in keys:
+        cells = []
+        for k in ("E_b(1)", "E_b(2)", "tip(1)"):
+            v = [100 * rel[(m, k)].get((a, h), math.nan) for m in models]
+            cells.append(f"{v[2]:+.1f}% ({v[0]:+.1f}, {v[1]:+.1f}, {v[3]:+.1f})")
+        cells.append(f"{100 * rel[('nonlocal', 'tip(2)')].get((a, h), math.nan):.1f}%")
+        lines.append(f"| {a:g} | {h:g} | " + " | ".join(cells) + " |")
+    return "\n".join(lines) + "\n"
+
+
 def main(
     eps_h=EPS_H,
     eps_a=EPS_A,
@@ -144,11 +181,13 @@ def main(
                 rows.append(row)
                 with path.open("a") as fh:
                     fh.write(json.dumps(row) + "\n")
-    keys = ("bu_c", "E_b(1)", "E_b(2)", "tip(1)")
-    fig, axes = plt.subplots(1, len(keys), figsize=(4.2 * len(keys), 4))
+    (out / f"nonlocal_error_map_n{grid_points}.md").write_text(markdown(rows))
+    keys = KEYS
+    fig, grid = plt.subplots(2, 3, figsize=(13, 8))
+    axes = grid.ravel()
     styles = {"nonlocal": "-", "rotlet": "--", "stokeslet": ":", "straight": "-."}
     colours = dict(zip(EPS_A, ("C0", "C1", "C2"), strict=True))
-    for ax, key in zip(axes, keys, strict=True):
+    for ax, key in zip(axes, keys, strict=False):
         for model, ls in styles.items():
             if model not in models:
                 continue
@@ -168,8 +207,15 @@ def main(
                     )
         ax.axhline(0, color="k", lw=0.5)
         ax.axvline(0.09, color="grey", lw=0.5)
-        ax.set(xlabel=r"$\epsilon_h = h_0/L$", title=f"{key}: nonlocal / local - 1 (%)")
-    axes[0].legend(fontsize=6)
+        what = (
+            "|model - local| / |local - base|"
+            if key.startswith("tip")
+            else "model / local - 1"
+        )
+        ax.set(xlabel=r"$\epsilon_h = h_0/L$", title=f"{key}: {what} (%)")
+    handles, labels = axes[0].get_legend_handles_labels()
+    axes[-1].axis("off")
+    axes[-1].legend(handles, labels, fontsize=8, loc="center")
     fig.tight_layout()
     save_figure(fig, out / f"nonlocal_error_map_n{grid_points}.png")
     return rows
@@ -178,5 +224,7 @@ def main(
 if __name__ == "__main__":
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--grid-points", type=int, default=128)
+    parser.add_argument("--eps-h", type=float, nargs="+", default=list(EPS_H))
+    parser.add_argument("--eps-a", type=float, nargs="+", default=list(EPS_A))
     args = parser.parse_args()
-    main(grid_points=args.grid_points)
+    main(eps_h=args.eps_h, eps_a=args.eps_a, grid_points=args.grid_points)
