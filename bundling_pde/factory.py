@@ -47,6 +47,14 @@ def make_pde(scene: Scene, *, reduce: bool | None = None, protocol=None) -> Fila
     """
     if not isinstance(scene, Scene):
         raise TypeError("scene must be a bundling_pde.Scene")
+    if scene.hydrodynamics_model != "local":
+        if reduce:
+            raise ValueError("reduce: the nonlocal model has no reduced ring form")
+        if protocol is not None:
+            raise ValueError("protocol: the nonlocal model takes constant Bu only")
+        from .nonlocal_model import NonlocalPDE
+
+        return NonlocalPDE(scene)
     if reduce is None:
         reduce = scene.ring_symmetry() >= 2 and (
             protocol is None or not _unequal(protocol)

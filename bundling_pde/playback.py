@@ -35,6 +35,7 @@ from typing import Any
 import numpy as np
 
 from .diagnostics import classify_regime, min_distance, pair_distances
+from .html_view import plot_run_3d, write_html  # noqa: F401  (interactive 3D view)
 from .plotting import (
     COLORS,
     plot_bending_energy,
@@ -381,7 +382,9 @@ def play(
         max_frames (int): largest number of movie frames
 
     Returns:
-        dict: JSON-ready: ``files`` written, ``times`` (first, last, number stored),
+        dict: JSON-ready: ``status`` of the run file (``"complete"``,
+        ``"interrupted"``, ``"partial"``), ``files`` written, ``times`` (first,
+        last, number stored),
         ``snapshot_times``, ``bending_energy_final`` (per filament),
         ``min_distance_final``, ``regime_final``, ``movie_frames`` and
         ``movie_seconds`` (wall time to write it)
@@ -396,6 +399,7 @@ def play(
     files, shown = _draw_pictures(stored, out_dir, times=times, pair=pair)
     result = {
         "run_file": str(source),
+        "status": stored.status,
         "out": str(out_dir),
         "files": files,
         **_stored_summary(stored),

@@ -58,6 +58,10 @@ def _attr(value) -> str:
 class RunFileTracker(TrackerBase):
     """py-pde tracker writing states into a run file, flushed and closed per state.
 
+    HDF5's own file locking is off for the writer (:class:`RunWriter`'s lock file
+    keeps writers apart), so a reader holding the file open, e.g. ``bundling-pde
+    play NAME.partial`` during the run, cannot make the run fail.
+
     Args:
         path: the HDF5 file (created by :meth:`initialize`, truncated)
         info (dict): attributes written first (scene, format, ...)
@@ -78,7 +82,7 @@ class RunFileTracker(TrackerBase):
         import h5py
         import pde
 
-        with h5py.File(self.path, "w") as f:
+        with h5py.File(self.path, "w", locking=False) as f:
             attrs = self.info | {
                 "status": "partial",
                 "package_version": pde.__version__,
@@ -108,7 +112,7 @@ class RunFileTracker(TrackerBase):
         """Append one state; the file is consistent again when this returns."""
         import h5py
 
-        with h5py.File(self.path, "a") as f:
+        with h5py.File(self.path, "a", locking=False) as f:
             k = self.count
             f["data"].resize(k + 1, axis=0)
             f["data"][k] = data
@@ -124,7 +128,7 @@ class RunFileTracker(TrackerBase):
 
         if status not in STATUSES:
             raise ValueError(f"status must be one of {STATUSES}, got {status!r}")
-        with h5py.File(self.path, "a") as f:
+        with h5py.File(self.path, "a", locking=False) as f:
             f.attrs["status"] = _attr(status)
             for key, value in extra.items():
                 f.attrs[key] = _attr(value)
@@ -428,14 +432,19 @@ def load_run(path: str | Path) -> StoredRun:
         eq = make_pde(scene, reduce=bool(info.get("reduced")))
         times = np.array(storage.times[:count], dtype=float)
         positions = np.array([eq.filament_positions(storage[i]) for i in range(count)])
-    except OSError as err:
+    except ValueError as err:
+        if str(err).startswith("run file"):
+            raise
+        raise ValueError(f"run file {path} is damaged: {err}") from None
+    except (OSError, KeyError, IndexError, TypeError, RuntimeError) as err:
         raise ValueError(
-            f"run file {path} is damaged or truncated (HDF5: {err})"
+            f"run file {path} is damaged or truncated ({type(err).__name__}: {err})"
         ) from None
     if count:  # drop states that were not finished (non-finite or out of order)
         ok = np.isfinite(times) & np.all(np.isfinite(positions), axis=(1, 2, 3))
-        keep = np.flatnonzero(~ok)
-        count = int(keep[0]) if keep.size else count
+        ok[1:] &= np.diff(times) > 0
+        bad = np.flatnonzero(~ok)
+        count = int(bad[0]) if bad.size else count
         times, positions = times[:count], positions[:count]
     n = int(storage.data.shape[-1])
     positions = positions.reshape(count, scene.num_filaments, 2, n)

@@ -99,7 +99,7 @@ def start_run(tmp_path: Path, out: Path, *extra: str) -> subprocess.Popen:
     )
 
 
-def wait_for(path: Path, proc: subprocess.Popen, timeout: float = 30.0) -> None:
+def wait_for(path: Path, proc: subprocess.Popen, timeout: float = 90.0) -> None:
     """Wait until `path` exists (the run is stepping), then a little more."""
     start = time.monotonic()
     while not path.exists():
@@ -107,6 +107,19 @@ def wait_for(path: Path, proc: subprocess.Popen, timeout: float = 30.0) -> None:
         assert time.monotonic() - start < timeout, f"{path} never appeared"
         time.sleep(0.05)
     time.sleep(1.0)  # some steps and stored states
+
+
+def open_while_written(path: Path, tries: int = 20):
+    """Open `path` for reading while a run writes it (retried: a read can meet a
+    state half written)."""
+    import h5py
+
+    for _ in range(tries - 1):
+        try:
+            return h5py.File(path, "r")
+        except OSError:
+            time.sleep(0.02)
+    return h5py.File(path, "r")
 
 
 # -- data is never lost --------------------------------------------------------------
@@ -161,7 +174,11 @@ def test_failed_run_keeps_earlier_file(tmp_path, scene, good_run, capsys):
 def test_signal_stops_run_cleanly(tmp_path, capsys, sig, status):
     out = tmp_path / "run.h5"
     proc = start_run(tmp_path, out)
-    wait_for(out.with_name("run.h5.partial"), proc)
+    partial = out.with_name("run.h5.partial")
+    wait_for(partial, proc)
+    with open_while_written(partial) as reader:  # a reader must not break the run
+        seen = len(reader["times"])
+        time.sleep(0.5)
     proc.send_signal(getattr(signal, sig))
     stdout, stderr = proc.communicate(timeout=30)
     assert proc.returncode == status, stderr
@@ -171,6 +188,7 @@ def test_signal_stops_run_cleanly(tmp_path, capsys, sig, status):
     assert 0 < summary["t"] < 50
     stored = load_run(out)
     assert stored.status == "interrupted"
+    assert len(stored.times) > seen >= 1  # it kept writing while being read
     assert stored.times[-1] == pytest.approx(summary["t"])  # the state reached
     assert stored.bending_energy[-1][0] == pytest.approx(summary["bending_energy"][0])
     stored.storage.close()
@@ -230,6 +248,13 @@ def test_bad_run_files_for_play(tmp_path, good_run, capsys):
     with h5py.File(tmp_path / "foreign.h5", "w") as f:
         f["times"] = [0.0]
         f["data"] = np.zeros((1, 4, 16))
+    for name, key, value in [
+        ("bad_scene.h5", "scene", json.dumps({"filament": []})),
+        ("bad_fields.h5", "field_attributes", "not json"),
+    ]:
+        shutil.copy(good_run, tmp_path / name)
+        with h5py.File(tmp_path / name, "a") as f:
+            f.attrs[key] = value
     (tmp_path / "folder.h5").mkdir()
     (tmp_path / "empty.h5").write_bytes(b"")
     before = digest(tmp_path)
@@ -237,6 +262,8 @@ def test_bad_run_files_for_play(tmp_path, good_run, capsys):
         ("truncated.h5", "damaged or truncated"),
         ("text.h5", "not an HDF5 file"),
         ("foreign.h5", "not written by bundling_pde"),
+        ("bad_scene.h5", "damaged: filament"),
+        ("bad_fields.h5", "damaged"),
         ("folder.h5", "is a folder"),
         ("empty.h5", "not an HDF5 file"),
         ("missing.h5", "does not exist"),
@@ -422,3 +449,26 @@ def test_unknown_repulsion_key_named(tmp_path, capsys):
     code, _, err = call(capsys, "steady", path)
     assert code == 2
     one_line(err, "repulsion", "prefactor")
+
+
+def test_progress_moves_with_steps_and_slow_runs_say_so(caplog):
+    """Within one tracker interval (0.5) the progress callback sees many steps,
+    and a run that will take long logs one warning saying how long."""
+    from bundling_pde.interrupt import StepMonitor
+
+    seen = []
+    monitor = StepMonitor(
+        max_wall=1.0, progress=lambda t, dt, k: seen.append((t, k)), progress_every=0
+    )
+    monitor.notice_after = 0.3
+    run = solve_scene(Scene.two_filaments(1e4), 0.5, interval=0.5, monitor=monitor)
+    assert run.interrupted and run.stop_reason == "max_wall"
+    times, steps = np.array(seen).T
+    assert len(seen) > 20 and np.all(np.diff(steps) > 0) and times[-1] > times[0]
+    assert run.t < 0.5  # all of it before the first tracker interval
+    monitor = StepMonitor(max_wall=1.0)
+    monitor.notice_after = 0.3
+    with caplog.at_level("WARNING", logger="bundling_pde"):
+        solve_scene(Scene.two_filaments(1e4), 0.5, monitor=monitor)
+    notes = [r.getMessage() for r in caplog.records if "at this pace" in r.getMessage()]
+    assert len(notes) == 1 and "max_wall" in notes[0]

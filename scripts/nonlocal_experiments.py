@@ -1,0 +1,117 @@
+"""Bu_c against h0/L for the experimental filaments of Fig. 19: local and nonlocal.
+
+For each filament set of the paper (``dimensional.PAPER_FILAMENT_SETS``: L, a) and
+base spacings h0 from 10 mm up, the crossing threshold Bu_c (first fold of the weakly
+bent branch of the symmetric pair, by continuation) of the local model and of the
+nonlocal model at eps_h = h0/L, eps_a = a/L; drawn against h0/L with the
+experimental band 2.15 +- 0.2 and the validity line h0/L = 0.09. Rows are appended to
+``output/nonlocal_experiments_n{n}.jsonl`` (finished rows are not recomputed).
+
+Run: ``python scripts/nonlocal_experiments.py [--grid-points 64]``
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import sys
+from pathlib import Path
+
+import matplotlib.pyplot as plt
+
+from bundling_pde import dimensional as dim
+from bundling_pde.plotting import save_figure
+from bundling_pde.scene import Repulsion, Scene
+
+sys.path.insert(0, str(Path(__file__).parent))
+from nonlocal_error_map import crossing_onset  # noqa: E402
+
+OUT = Path(__file__).parents[1] / "output"
+REPULSION = Repulsion()  # the default calibration k = 3000
+H0 = (10e-3, 12.5e-3, 15e-3, 17.5e-3, 20e-3, 25e-3)
+QUICK = {"h0": (18e-3,), "sets": 1, "grid_points": 16}
+
+
+def critical_bu(
+    eps_h: float, eps_a: float, model: str, grid_points: int, repulsion=REPULSION
+) -> dict:
+    """The crossing onset (see ``nonlocal_error_map.crossing_onset``)."""
+    scene = Scene.two_filaments(
+        1.0, eps_h=eps_h, eps_a=eps_a, hydrodynamics_model=model, repulsion=repulsion
+    )
+    return crossing_onset(scene, grid_points)
+
+
+def main(
+    h0=H0,
+    sets: int = 4,
+    grid_points: int = 64,
+    repulsion_strength: float = REPULSION.strength,
+    out: Path = OUT,
+) -> list[dict]:
+    """Compute missing rows, draw the figure; return all rows. A repulsion strength
+    other than the default is written to files with the suffix ``_k{strength}``."""
+    out = Path(out)
+    out.mkdir(parents=True, exist_ok=True)
+    repulsion = Repulsion(strength=repulsion_strength)
+    suffix = "" if repulsion == REPULSION else f"_k{repulsion_strength:g}"
+    path = out / f"nonlocal_experiments_n{grid_points}{suffix}.jsonl"
+    rows = (
+        [json.loads(x) for x in path.read_text().splitlines() if x]
+        if path.exists()
+        else []
+    )
+    done = {(r["L"], r["a"], r["h0"], r["model"]) for r in rows}
+    for fs in dim.PAPER_FILAMENT_SETS[:sets]:
+        for h in h0:
+            for model in ("local", "nonlocal"):
+                if (fs.L, fs.a, h, model) in done:
+                    continue
+                row = {"L": fs.L, "a": fs.a, "h0": h, "model": model}
+                row.update(
+                    critical_bu(h / fs.L, fs.a / fs.L, model, grid_points, repulsion)
+                )
+                rows.append(row)
+                with path.open("a") as fh:
+                    fh.write(json.dumps(row) + "\n")
+    fig, ax = plt.subplots(figsize=(6.5, 4.5))
+    band = dim.BU_CRITICAL_EXPERIMENT
+    ax.axhspan(
+        band - 0.2, band + 0.2, color="0.85", label="experiments 2.15 $\\pm$ 0.2"
+    )
+    ax.axvline(dim.EPS_H_VALIDITY, color="k", ls=":", label="$h_0/L = 0.09$")
+    ax.axhline(
+        2.108, color="k", lw=0.8, label="paper's local Bu_c (eps_h = 0.1, eps_a = 1e-3)"
+    )
+    for k, fs in enumerate(dim.PAPER_FILAMENT_SETS[:sets]):
+        for model, ls in (("local", "--"), ("nonlocal", "-")):
+            pts = sorted(
+                (r["h0"] / fs.L, r["bu_c"])
+                for r in rows
+                if r["L"] == fs.L and r["a"] == fs.a and r["model"] == model
+            )
+            if pts:
+                x, y = zip(*pts, strict=True)
+                ax.plot(
+                    x,
+                    y,
+                    ls,
+                    marker="o",
+                    ms=3,
+                    color=f"C{k}",
+                    label=f"{fs.label}, {model}",
+                )
+    ax.set(xlabel="$h_0/L$", ylabel="$\\mathrm{Bu}_c$ (fold, or winding $3\\pi/4$)")
+    ax.legend(fontsize=6)
+    fig.tight_layout()
+    ax.set_title(f"repulsion k = {repulsion_strength:g}", fontsize=9)
+    save_figure(fig, out / f"nonlocal_experiments_n{grid_points}{suffix}.png")
+    return rows
+
+
+if __name__ == "__main__":
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--grid-points", type=int, default=64)
+    parser.add_argument("--repulsion", type=float, default=REPULSION.strength)
+    args = parser.parse_args()
+    main(grid_points=args.grid_points, repulsion_strength=args.repulsion)
