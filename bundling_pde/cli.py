@@ -175,6 +175,19 @@ def build_parser() -> argparse.ArgumentParser:
         help="continue until the first filament's Bu reaches this value",
     )
 
+    p_show = sub.add_parser(
+        "show", help="draw a scene (bases, Bu signs, h0, L) before running it"
+    )
+    p_show.add_argument("scene", help="TOML scene file")
+    p_show.add_argument(
+        "--out",
+        default=None,
+        help="picture to write (default SCENE_scene.png beside it)",
+    )
+    p_show.add_argument(
+        "--force", action="store_true", help="replace an existing picture"
+    )
+
     p_play = sub.add_parser("play", help="pictures and a movie from a stored run")
     p_play.add_argument("run_file", help="HDF5 file written by `bundling-pde run`")
     p_play.add_argument("--out", default=None, help="folder for the pictures")
@@ -291,6 +304,28 @@ def _cmd_continue(args, monitor) -> tuple[dict, None]:
     }, None
 
 
+def _cmd_show(args, monitor) -> tuple[dict, None]:
+    from .plotting import show_scene
+    from .scene import Scene
+
+    source = Path(args.scene)
+    out = Path(args.out) if args.out else source.with_name(f"{source.stem}_scene.png")
+    if out.suffix.lower() != ".png":
+        raise _UsageError(f"--out must be a .png file, got {out}")
+    if out.exists() and not args.force:
+        raise _UsageError(f"--out {out} exists; pass --force to replace it")
+    scene = Scene.from_file(source)  # a bad scene file is named before drawing
+    written = show_scene(source, out)
+    return {
+        "out": str(written),
+        "num_filaments": scene.num_filaments,
+        "bases": scene.bases.tolist(),
+        "bundling_number": scene.bundling_number.tolist(),
+        "eps_a": scene.eps_a,
+        "eps_h": scene.eps_h,
+    }, None
+
+
 def _cmd_play(args, monitor) -> tuple[dict, None]:
     from .playback import play
 
@@ -313,6 +348,7 @@ COMMANDS = {
     "steady": _cmd_steady,
     "continue": _cmd_continue,
     "play": _cmd_play,
+    "show": _cmd_show,
 }
 """dict: subcommand name -> function(args, monitor) returning (JSON summary, stop)"""
 

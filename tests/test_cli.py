@@ -7,6 +7,7 @@ import subprocess
 import sys
 from pathlib import Path
 
+import numpy as np
 import pytest
 
 from bundling_pde.cli import main
@@ -122,3 +123,22 @@ def test_bad_options(capsys, args):
     code, out, err = run_cli(capsys, *args)
     assert code == 2 and out == ""
     assert len(err.strip().splitlines()) == 1
+
+
+def test_show_draws_a_scene_and_keeps_existing_pictures(tmp_path, capsys):
+    """`show` draws the scene's bases and Bu signs; an existing picture is kept."""
+    import json
+
+    scene = tmp_path / "ring.toml"
+    scene.write_text("[ring]\nnum_filaments = 3\nbu_n = 40\n")
+    assert main(["show", str(scene)]) == 0
+    data = json.loads(capsys.readouterr().out)
+    picture = tmp_path / "ring_scene.png"
+    assert data["out"] == str(picture) and picture.stat().st_size > 0
+    assert data["num_filaments"] == 3 and data["bundling_number"] == [20.0] * 3
+    assert np.allclose(np.hypot(*np.array(data["bases"]).T), 0.5)
+    before = picture.read_bytes()
+    assert main(["show", str(scene)]) == 2
+    err = capsys.readouterr().err
+    assert err.count("\n") == 1 and "--force" in err and str(picture) in err
+    assert picture.read_bytes() == before
