@@ -62,6 +62,7 @@ def critical_bu_against_eps_h(eps_h_values=INSET_EPS_H, grid_points: int = 48):
 
 
 OUTPUT = Path(__file__).resolve().parents[1] / "output" / "experiments.png"
+QUICK = {"bu_critical": 2.15}  # test resolution (tests/test_scripts.py)
 MATERIAL = {"E": dim.E_POLYSTYRENE, "mu": dim.MU_SILICONE_OIL}
 
 
@@ -82,7 +83,8 @@ def predict(bu_critical: float) -> dict[str, np.ndarray]:
 
 
 def main(bu_critical: float | None = BU_CRITICAL, out: Path | str = OUTPUT) -> dict:
-    """Plot the predictions of :func:`predict` into the image file `out`."""
+    """Plot the predictions of :func:`predict` into `out`: an image file, or a
+    folder that gets ``experiments.png``."""
     from matplotlib.backends.backend_agg import FigureCanvasAgg
     from matplotlib.figure import Figure
 
@@ -129,6 +131,8 @@ def main(bu_critical: float | None = BU_CRITICAL, out: Path | str = OUTPUT) -> d
         fontsize=9,
     )
     out = Path(out)
+    if out.suffix.lower() != ".png":
+        out = out / "experiments.png"
     out.parent.mkdir(parents=True, exist_ok=True)
     fig.savefig(out, dpi=120)
     return pred

@@ -27,10 +27,9 @@ import argparse
 from pathlib import Path
 
 import matplotlib.pyplot as plt
-import numpy as np
 from pde import CallbackTracker
 
-from bundling_pde.diagnostics import classify_regime, validity, winding_angle
+from bundling_pde.diagnostics import classify_regime, validity
 from bundling_pde.plotting import (
     plot_shapes_3d,
     save_figure,
@@ -39,6 +38,7 @@ from bundling_pde.plotting import (
 )
 from bundling_pde.run import make_pde, solve_scene
 from bundling_pde.scene import Scene
+from bundling_pde.trackers import WindingTracker
 
 OUT = Path(__file__).parents[1] / "output"
 ASYMMETRIC = Scene([[0, -1 / 6], [0, 5 / 6], [0, 1 / 6]], 30.0, eps_h=0.3)
@@ -51,13 +51,12 @@ QUICK = {"grid_points": 128, "t_end": 0.1}  # tests/test_scripts.py (coarser gri
 def first_times(scene, t_end, grid_points, snapshots):
     """Run `scene`; return the run, snapshots and when each pair crossed / bundled."""
     eq = make_pde(scene)
-    winding, snaps = [], []
+    winding = WindingTracker(eq, 0.005, pairs=PAIRS)
+    snaps = []
 
-    def record(state, t):
-        pos = eq.filament_positions(state)
-        winding.append([t] + [abs(winding_angle(pos, i, j)) / np.pi for i, j in PAIRS])
+    def keep(state, t):
         if any(abs(t - ts) < 1e-9 for ts in snapshots):
-            snaps.append((t, pos))
+            snaps.append((t, eq.filament_positions(state)))
 
     run = solve_scene(
         scene,
@@ -65,16 +64,13 @@ def first_times(scene, t_end, grid_points, snapshots):
         grid_points=grid_points,
         interval=0.01,
         steady_tol=1e-5,
-        trackers=[CallbackTracker(record, 0.005)],
+        trackers=[winding, CallbackTracker(keep, 0.005)],
     )
-    w = np.array(winding)
-    events = {}
-    for k, pair in enumerate(PAIRS):
-        for name, level in (("cross", 0.75), ("bundle", 3.0)):
-            hit = w[:, k + 1] >= level
-            events[f"{name} {pair[0] + 1}-{pair[1] + 1}"] = (
-                float(w[np.argmax(hit), 0]) if hit.any() else None
-            )
+    events = {
+        f"{name} {pair[0] + 1}-{pair[1] + 1}": winding.first_time(level, k)
+        for k, pair in enumerate(PAIRS)
+        for name, level in (("cross", 0.75), ("bundle", 3.0))
+    }
     return run, snaps, events
 
 

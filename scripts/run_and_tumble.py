@@ -16,13 +16,12 @@ from pathlib import Path
 
 import matplotlib.pyplot as plt
 import numpy as np
-from pde import CallbackTracker
 
-from bundling_pde.diagnostics import winding_angle
 from bundling_pde.plotting import plot_bending_energy, save_figure
 from bundling_pde.protocols import ProtocolPDE, RotationProtocol
 from bundling_pde.run import solve_scene
 from bundling_pde.scene import Scene
+from bundling_pde.trackers import WindingTracker
 
 OUT = Path(__file__).parents[1] / "output"
 QUICK = {
@@ -50,18 +49,12 @@ def main(
         cycles=cycles,
     )
     eq = ProtocolPDE(scene, protocol)
-    winding = []
-    tracker = CallbackTracker(
-        lambda s, t: winding.append(
-            (t, winding_angle(eq.filament_positions(s)) / np.pi)
-        ),
-        0.005,
-    )
+    tracker = WindingTracker(eq, 0.005)
     t_end = cycles * (run_time + tumble_time) + run_time
     run = solve_scene(
         scene, t_end, grid_points=grid_points, eq=eq, interval=0.005, trackers=[tracker]
     )
-    w = np.array(winding)
+    w = np.c_[tracker.times, tracker.windings]
     fig, (ax1, ax2) = plt.subplots(2, 1, figsize=(7, 5), sharex=True)
     plot_bending_energy(run.energy.times, run.energy.data, ax1)
     ax1.set_yscale("log")

@@ -2,9 +2,7 @@
 
 from __future__ import annotations
 
-import importlib.util
 import math
-from pathlib import Path
 
 import numpy as np
 import pytest
@@ -127,23 +125,3 @@ def test_bad_input_messages():
         dim.critical_rotation_rate(math.inf, **PARAMS)
     with pytest.raises(ValueError, match="^rho must be"):
         dim.reynolds_number(rho=0, a=1e-3, omega_0=1, mu=1)
-
-
-def test_experiments_script(tmp_path):
-    """The experiments script writes its figure; omega_0 is linear in h0^2."""
-    path = Path(__file__).parents[1] / "scripts" / "experiments.py"
-    spec = importlib.util.spec_from_file_location("experiments", path)
-    script = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(script)
-
-    out = tmp_path / "sub" / "experiments.png"
-    pred = script.main(bu_critical=2.15, out=out)
-    assert out.is_file() and out.stat().st_size > 0
-    x = pred["h0"] ** 2
-    for omega in pred["omega_19"]:
-        slope, intercept = np.polyfit(x, omega, 1)
-        r2 = 1 - np.sum((omega - (slope * x + intercept)) ** 2) / np.sum(
-            (omega - omega.mean()) ** 2
-        )
-        assert slope > 0 and r2 > 0.999
-        assert abs(intercept) < 1e-6 * omega.max()  # proportional, not only linear

@@ -21,7 +21,7 @@ import numpy as np
 import pytest
 
 SCRIPTS = Path(__file__).parents[1] / "scripts"
-TESTED_ELSEWHERE = {"experiments": "tests/test_dimensional.py::test_experiments_script"}
+TESTED_ELSEWHERE: dict[str, str] = {}  # scripts whose run is checked in another test
 CALLS: dict[str, dict] = {}  # QUICK of scripts that do not define it yet
 
 
@@ -137,7 +137,38 @@ def check_unbundling_study(result, out):
     assert 0 < r["t_separate"] < 0.6
 
 
+def check_tip_model(result, out):
+    """Fig. 17: the tip model's largest Bu is about 2 (1.99)."""
+    assert result["bu_max"] == pytest.approx(1.99, abs=0.01)
+
+
+def check_asymptotics(result, out):
+    """Fig. 13a: the O(Bu) shape is close at Bu = 1 and drifts by Bu = 2."""
+    assert result[1.0]["x_error"] < 0.02 < result[2.0]["x_error"]
+
+
+def check_hysteresis(result, out):
+    """Fig. 7 at test resolution: the weakly bent branch folds at 2.1 going up, the
+    crossing one at 1.5 coming down."""
+    assert [round(b, 1) for b in result["folds"]] == [2.1, 1.5]
+
+
+def check_experiments(result, out):
+    """Figs. 19-20: the predicted critical omega_0 is proportional to h0^2."""
+    x = result["h0"] ** 2
+    for omega in result["omega_19"]:
+        slope, intercept = np.polyfit(x, omega, 1)
+        fit = slope * x + intercept
+        r2 = 1 - np.sum((omega - fit) ** 2) / np.sum((omega - omega.mean()) ** 2)
+        assert slope > 0 and r2 > 0.999
+        assert abs(intercept) < 1e-6 * omega.max()  # proportional, not only linear
+
+
 CHECKS = {
+    "tip_model": check_tip_model,
+    "asymptotics": check_asymptotics,
+    "hysteresis": check_hysteresis,
+    "experiments": check_experiments,
     "nonlocal_error_map": check_nonlocal_error_map,
     "nonlocal_experiments": check_nonlocal_experiments,
     "nonlocal_regimes": check_nonlocal_regimes,

@@ -75,22 +75,3 @@ def test_ansatz_eigenvalue_rises_towards_instability(track):
     assert np.all(np.diff(sig.real) > 0)
     assert sig.real[0] < -5  # close to the numerical steady state at Bu = 1
     assert zero_crossing(np.array([0.0, 1.0]), np.array([-1.0, 1.0])) == 0.5
-
-
-def test_scripts_tip_model_and_asymptotics(tmp_path):
-    import importlib.util
-    from pathlib import Path
-
-    def load(name):
-        path = Path(__file__).parents[1] / "scripts" / f"{name}.py"
-        spec = importlib.util.spec_from_file_location(name, path)
-        mod = importlib.util.module_from_spec(spec)
-        spec.loader.exec_module(mod)
-        return mod
-
-    tip = load("tip_model").main(num=50, out=tmp_path)
-    assert tip["bu_max"] == pytest.approx(1.99, abs=0.01)
-    asym = load("asymptotics").main(grid_points=32, out=tmp_path)
-    assert asym[1.0]["x_error"] < 0.02 < asym[2.0]["x_error"]  # Fig. 13a
-    assert (tmp_path / "tip_model.png").exists()
-    assert (tmp_path / "asymptotics.png").exists()

@@ -47,16 +47,3 @@ def test_bad_input():
         hysteresis(Scene.two_filaments(1.0), [2.0, 1.0])
     with pytest.raises(ValueError, match="max_workers"):
         run_sweeps([], max_workers=0)
-
-
-def test_hysteresis_script(tmp_path):
-    import importlib.util
-    from pathlib import Path
-
-    path = Path(__file__).parents[1] / "scripts" / "hysteresis.py"
-    spec = importlib.util.spec_from_file_location("hysteresis_script", path)
-    mod = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(mod)
-    out = mod.main(grid_points=32, num=9, bu_max=4.0, out=tmp_path)
-    assert [round(b, 1) for b in out["folds"]] == [2.1, 1.5]
-    assert (tmp_path / "hysteresis.png").exists()
