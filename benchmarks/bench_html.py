@@ -26,10 +26,10 @@ import tempfile
 import time
 from pathlib import Path
 
-from bundling_pde.html_view import plot_run_3d, write_html
-from bundling_pde.run import solve_scene
-from bundling_pde.scene import Scene
-from bundling_pde.vtk_export import write_vtk
+from bundling_pde.io.html_view import plot_run_3d, write_html
+from bundling_pde.io.run import solve_scene
+from bundling_pde.io.vtk_export import write_vtk
+from bundling_pde.model.scene import Scene
 
 
 def _cpu() -> float:

@@ -11,9 +11,9 @@ from __future__ import annotations
 import json
 import time
 
-from bundling_pde.continuation import continue_branch
-from bundling_pde.scene import Scene
-from bundling_pde.sweeps import default_bu_values, hysteresis
+from bundling_pde.analysis.continuation import continue_branch
+from bundling_pde.io.sweeps import default_bu_values, hysteresis
+from bundling_pde.model.scene import Scene
 
 
 def main(grid_points: int = 128, num: int = 61) -> dict:

@@ -1,4 +1,4 @@
-"""The nonlocal model (bundling_pde.nonlocal_model) against the local one: cost.
+"""The nonlocal model (bundling_pde.model.nonlocal_model) against the local one: cost.
 
 Symmetric pair, eps_h = 0.1, eps_a = 1e-3, n = 128 (the targets of issue 15):
 
@@ -21,10 +21,10 @@ import time
 
 import numpy as np
 
-from bundling_pde.continuation import continue_branch
-from bundling_pde.run import make_pde, steady_state
-from bundling_pde.scene import Scene
-from bundling_pde.steady import newton_steady_state
+from bundling_pde.analysis.continuation import continue_branch
+from bundling_pde.io.run import make_pde, steady_state
+from bundling_pde.model.scene import Scene
+from bundling_pde.numerics.newton import newton_steady_state
 
 
 def timed(fn):

@@ -21,10 +21,10 @@ import argparse
 import numpy as np
 from budget import best_of
 
-import bundling_pde.solver  # noqa: F401
-from bundling_pde.diagnostics import classify_regime
-from bundling_pde.run import make_pde
-from bundling_pde.scene import Scene
+import bundling_pde.numerics.rosenbrock  # noqa: F401
+from bundling_pde.analysis.diagnostics import classify_regime
+from bundling_pde.io.run import make_pde
+from bundling_pde.model.scene import Scene
 
 
 def solve(scene, reduce, n, t_end=3.0):

@@ -25,11 +25,11 @@ import numpy as np
 from budget import OutOfBudget, best_of, limit
 from scipy.integrate import solve_ivp
 
-from bundling_pde.diagnostics import classify_regime, min_distance
-from bundling_pde.operators import clamped_free_operators
-from bundling_pde.run import make_pde
-from bundling_pde.scene import Scene
-from bundling_pde.steady import newton_steady_state
+from bundling_pde.analysis.diagnostics import classify_regime, min_distance
+from bundling_pde.io.run import make_pde
+from bundling_pde.model.operators import clamped_free_operators
+from bundling_pde.model.scene import Scene
+from bundling_pde.numerics.newton import newton_steady_state
 
 T_END = {2.0: 8.0, 30.0: 3.0, 60.0: 3.0}
 TOLERANCES = (1e-2, 1e-3, 1e-4, 1e-5, 1e-6)

@@ -1,6 +1,6 @@
 """Timings quoted in the README that no other benchmark prints, side by side in one run.
 
-* the factorisation of I - c J (``bundling_pde.linsolve``): banded LAPACK against
+* the factorisation of I - c J (``bundling_pde.numerics.linsolve``): banded LAPACK against
   SuperLU on the full Jacobian of N = 2, 3, 6, 10 filaments on the ring, n = 64, 128,
   256 (best of 20 factorisations each);
 * Newton's steady state of the pair at Bu = 2, n = 128, from straight;
@@ -21,12 +21,12 @@ from pathlib import Path
 import numpy as np
 from budget import best_of
 
-from bundling_pde.linsolve import ShiftedFactorizer
-from bundling_pde.playback import play
-from bundling_pde.run import make_pde, solve_scene
-from bundling_pde.scene import Scene
-from bundling_pde.steady import newton_steady_state
-from bundling_pde.sweeps import critical_bundling_number
+from bundling_pde.io.playback import play
+from bundling_pde.io.run import make_pde, solve_scene
+from bundling_pde.io.sweeps import critical_bundling_number
+from bundling_pde.model.scene import Scene
+from bundling_pde.numerics.linsolve import ShiftedFactorizer
+from bundling_pde.numerics.newton import newton_steady_state
 
 
 def factorizations():

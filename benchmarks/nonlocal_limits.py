@@ -19,11 +19,11 @@ import argparse
 
 import numpy as np
 
-from bundling_pde.model import BundlingPDE
-from bundling_pde.nonlocal_model import NonlocalPDE
-from bundling_pde.operators import clamped_free_operators
-from bundling_pde.scene import Scene
-from bundling_pde.steady import newton_steady_state
+from bundling_pde.model.full import BundlingPDE
+from bundling_pde.model.nonlocal_model import NonlocalPDE
+from bundling_pde.model.operators import clamped_free_operators
+from bundling_pde.model.scene import Scene
+from bundling_pde.numerics.newton import newton_steady_state
 
 
 def steady(eq, n, start=None):

@@ -21,7 +21,7 @@ import numpy as np
 sys.path.insert(0, str(Path(__file__).parents[1] / "tests"))
 from test_nonlocal import _force, _geometry, _reference  # noqa: E402
 
-from bundling_pde.nonlocal_model import pair_flow  # noqa: E402
+from bundling_pde.model.nonlocal_model import pair_flow  # noqa: E402
 
 EPS_H, EPS_A = 0.1, 1e-3
 TARGETS = (0.03, 0.25, 0.5, 0.77, 0.97)

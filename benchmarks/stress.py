@@ -3,7 +3,7 @@
 Each case starts straight and runs to t = 0.2 (numpy backend, guards on). A solver's
 outcome is one of: ``stable`` (reached t, finite; regime and closest approach in
 filament radii given), ``unstable`` (NaN, step collapse, a failed fixed-point
-iteration), ``stopped`` (a guard of :mod:`bundling_pde.guards` or a clear error) or
+iteration), ``stopped`` (a guard of :mod:`bundling_pde.model.guards` or a clear error) or
 ``out of budget`` (stable up to the time reached).
 
 The largest stable fixed step is found by bisection (10 % resolution) on the full
@@ -25,11 +25,11 @@ from pathlib import Path
 import numpy as np
 from budget import OutOfBudget, limit
 
-from bundling_pde import solver as _solver  # noqa: F401  (registers "rosenbrock")
-from bundling_pde.guards import IllPosedError
-from bundling_pde.model import BundlingPDE
-from bundling_pde.run import make_pde, summarize
-from bundling_pde.scene import Repulsion, Scene
+from bundling_pde.io.run import make_pde, summarize
+from bundling_pde.model.full import BundlingPDE
+from bundling_pde.model.guards import IllPosedError
+from bundling_pde.model.scene import Repulsion, Scene
+from bundling_pde.numerics import rosenbrock as _solver  # noqa: F401  (registers "rosenbrock")
 
 T_END = 0.2
 

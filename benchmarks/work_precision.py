@@ -28,11 +28,11 @@ from pathlib import Path
 import numpy as np
 from budget import OutOfBudget, limit
 
-from bundling_pde import solver as _solver  # noqa: F401  (registers "rosenbrock")
-from bundling_pde.operators import clamped_free_operators
-from bundling_pde.run import make_pde
-from bundling_pde.scene import Scene
-from bundling_pde.steady import newton_steady_state
+from bundling_pde.io.run import make_pde
+from bundling_pde.model.operators import clamped_free_operators
+from bundling_pde.model.scene import Scene
+from bundling_pde.numerics import rosenbrock as _solver  # noqa: F401  (registers "rosenbrock")
+from bundling_pde.numerics.newton import newton_steady_state
 
 PROBLEMS = {"steady": (1.0, 3.0), "dynamics": (30.0, 0.05)}
 """dict: problem -> (Bu, t_end)"""

@@ -8,15 +8,15 @@ stokeslet hydrodynamic interactions and governed by the Bundling number Bu.
 from __future__ import annotations
 
 from . import _compat
-from . import solver as _solver  # noqa: F401  (registers solver="rosenbrock")
-from .base import FilamentPDE
-from .factory import make_pde
-from .model import BundlingPDE
-from .ring import RingPDE
-from .run import solve_scene, steady_state
-from .scene import Repulsion, Scene
-from .steady import newton_steady_state
-from .trackers import BendingEnergyTracker, DistanceTracker, SteadyStateTracker
+from .io.run import solve_scene, steady_state
+from .io.trackers import BendingEnergyTracker, DistanceTracker, SteadyStateTracker
+from .model.base import FilamentPDE
+from .model.factory import make_pde
+from .model.full import BundlingPDE
+from .model.ring import RingPDE
+from .model.scene import Repulsion, Scene
+from .numerics import rosenbrock as _solver  # noqa: F401  (registers solver="rosenbrock")
+from .numerics.newton import newton_steady_state
 
 _compat.install()
 

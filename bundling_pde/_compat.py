@@ -1,7 +1,7 @@
 """Old module names that moved, kept importable with a DeprecationWarning.
 
-``import bundling_pde.reduced`` (say) returns the module object of its new home, so
-``from bundling_pde.reduced import RingPDE`` and monkeypatching through the old name
+``import bundling_pde.model.ring`` (say) returns the module object of its new home, so
+``from bundling_pde.model.ring import RingPDE`` and monkeypatching through the old name
 keep working. The table :data:`MOVED` is the only list of moves.
 """
 
@@ -14,7 +14,33 @@ import sys
 import warnings
 
 MOVED = {
-    "bundling_pde.reduced": "bundling_pde.ring",
+    "bundling_pde.assembly": "bundling_pde.numerics.assembly",
+    "bundling_pde.base": "bundling_pde.model.base",
+    "bundling_pde.continuation": "bundling_pde.analysis.continuation",
+    "bundling_pde.diagnostics": "bundling_pde.analysis.diagnostics",
+    "bundling_pde.dimensional": "bundling_pde.analysis.dimensional",
+    "bundling_pde.factory": "bundling_pde.model.factory",
+    "bundling_pde.guards": "bundling_pde.model.guards",
+    "bundling_pde.html_view": "bundling_pde.io.html_view",
+    "bundling_pde.interactions": "bundling_pde.model.interactions",
+    "bundling_pde.interrupt": "bundling_pde.numerics.interrupt",
+    "bundling_pde.linsolve": "bundling_pde.numerics.linsolve",
+    "bundling_pde.nonlocal_model": "bundling_pde.model.nonlocal_model",
+    "bundling_pde.operators": "bundling_pde.model.operators",
+    "bundling_pde.playback": "bundling_pde.io.playback",
+    "bundling_pde.plotting": "bundling_pde.io.plotting",
+    "bundling_pde.protocols": "bundling_pde.model.protocols",
+    "bundling_pde.ring": "bundling_pde.model.ring",
+    "bundling_pde.run": "bundling_pde.io.run",
+    "bundling_pde.scene": "bundling_pde.model.scene",
+    "bundling_pde.solver": "bundling_pde.numerics.rosenbrock",
+    "bundling_pde.stability": "bundling_pde.analysis.stability",
+    "bundling_pde.steady": "bundling_pde.numerics.newton",
+    "bundling_pde.storage": "bundling_pde.io.storage",
+    "bundling_pde.sweeps": "bundling_pde.io.sweeps",
+    "bundling_pde.trackers": "bundling_pde.io.trackers",
+    "bundling_pde.vtk_export": "bundling_pde.io.vtk_export",
+    "bundling_pde.reduced": "bundling_pde.model.ring",
 }
 """dict: old module name -> new module name"""
 

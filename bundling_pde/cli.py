@@ -212,7 +212,7 @@ def build_parser() -> argparse.ArgumentParser:
 
 
 def _load_scene(args, *, set_bu: bool = True):
-    from .scene import Scene
+    from .model.scene import Scene
 
     scene = Scene.from_file(args.scene)
     if set_bu and args.bu is not None:
@@ -239,7 +239,7 @@ class _Stopped:
 
 
 def _cmd_run(args, monitor) -> tuple[dict, _Stopped | None]:
-    from .run import solve_scene
+    from .io.run import solve_scene
 
     scene = _load_scene(args)
     run = solve_scene(
@@ -262,7 +262,7 @@ def _cmd_run(args, monitor) -> tuple[dict, _Stopped | None]:
 
 
 def _cmd_steady(args, monitor) -> tuple[dict, _Stopped | None]:
-    from .run import steady_state
+    from .io.run import steady_state
 
     scene = _load_scene(args)
     run = steady_state(
@@ -281,8 +281,8 @@ def _cmd_steady(args, monitor) -> tuple[dict, _Stopped | None]:
 
 
 def _cmd_continue(args, monitor) -> tuple[dict, None]:
-    from .continuation import continue_branch
-    from .run import check_grid_points
+    from .analysis.continuation import continue_branch
+    from .io.run import check_grid_points
 
     scene = _load_scene(args, set_bu=False)
     bu_max = float(args.bu_max)
@@ -305,8 +305,8 @@ def _cmd_continue(args, monitor) -> tuple[dict, None]:
 
 
 def _cmd_show(args, monitor) -> tuple[dict, None]:
-    from .plotting import show_scene
-    from .scene import Scene
+    from .io.plotting import show_scene
+    from .model.scene import Scene
 
     source = Path(args.scene)
     out = Path(args.out) if args.out else source.with_name(f"{source.stem}_scene.png")
@@ -327,7 +327,7 @@ def _cmd_show(args, monitor) -> tuple[dict, None]:
 
 
 def _cmd_play(args, monitor) -> tuple[dict, None]:
-    from .playback import play
+    from .io.playback import play
 
     if args.html and Path(args.html).is_dir():
         raise _UsageError(
@@ -337,7 +337,7 @@ def _cmd_play(args, monitor) -> tuple[dict, None]:
         raise _UsageError(f"--vtk must be a folder, {args.vtk} is a file")
     result = play(args.run_file, args.out, movie=bool(args.movie))
     if args.html is not None or args.vtk is not None:
-        from .html_view import add_views
+        from .io.html_view import add_views
 
         result = add_views(args.run_file, result, html=args.html, vtk=args.vtk)
     return result, None
@@ -383,7 +383,7 @@ def _os_error(err: OSError) -> str:
 
 def main(argv: Sequence[str] | None = None) -> int:
     """Entry point of ``bundling-pde``; returns the exit status."""
-    from .interrupt import StepMonitor
+    from .numerics.interrupt import StepMonitor
 
     _log_notes_to_stderr()
     parser = build_parser()

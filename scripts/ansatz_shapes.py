@@ -3,7 +3,7 @@ steady shapes.
 
 (a) x(s) and (b) y(s) of filament 1 of the symmetric pair at Bu = 1 and 2: the
 numerical steady state (weakly bent branch, Newton on the reduced pair, solid) and the
-ansatz of Eq. ``guess`` (:func:`bundling_pde.stability.ansatz_base_state`, dashed),
+ansatz of Eq. ``guess`` (:func:`bundling_pde.analysis.stability.ansatz_base_state`, dashed),
 the small-Bu shape at Bu = 1 stretched so that its closest-approach point
 [s_c, x_c, y_c] is that of the numerical state. eps_a = 1e-3, eps_h = 0.1, k = 3000,
 q = 4 (the repulsion is below 1e-6 at these distances). Writes
@@ -20,10 +20,10 @@ from pathlib import Path
 import matplotlib.pyplot as plt
 import numpy as np
 
-from bundling_pde.continuation import BundlingFamily
-from bundling_pde.plotting import save_figure
-from bundling_pde.scene import Scene
-from bundling_pde.stability import ansatz_base_state, critical_point
+from bundling_pde.analysis.continuation import BundlingFamily
+from bundling_pde.analysis.stability import ansatz_base_state, critical_point
+from bundling_pde.io.plotting import save_figure
+from bundling_pde.model.scene import Scene
 
 OUT = Path(__file__).parents[1] / "output"
 BU = (1.0, 2.0)

@@ -3,7 +3,7 @@
 Beside it, the leading eigenvalue of the numerical steady state (RingPDE Jacobian)
 along the weakly bent branch, which vanishes at the fold. Past the fold (Bu = 2.108)
 no steady bent state exists, so the ansatz's closest-approach point [s_c, x_c, y_c]
-is extrapolated (cubic in Bu fitted on [0.5, 2], :mod:`bundling_pde.stability`): the
+is extrapolated (cubic in Bu fitted on [0.5, 2], :mod:`bundling_pde.analysis.stability`): the
 kink at Bu = 2 is where interpolation of the tracked points hands over to that
 extrapolation, and the rise, zero, peak and fall beyond it belong to the
 extrapolated shapes, not to any steady state. The part past the fold is drawn dashed
@@ -20,14 +20,14 @@ from pathlib import Path
 import matplotlib.pyplot as plt
 import numpy as np
 
-from bundling_pde.continuation import continue_branch
-from bundling_pde.plotting import save_figure
-from bundling_pde.scene import Scene
-from bundling_pde.stability import (
+from bundling_pde.analysis.continuation import continue_branch
+from bundling_pde.analysis.stability import (
     ansatz_leading_eigenvalues,
     critical_point_track,
     zero_crossing,
 )
+from bundling_pde.io.plotting import save_figure
+from bundling_pde.model.scene import Scene
 
 OUT = Path(__file__).parents[1] / "output"
 QUICK = {"grid_points": 32, "intervals": 40}  # test resolution (tests/test_scripts.py)

@@ -15,11 +15,11 @@ from pathlib import Path
 import matplotlib.pyplot as plt
 import numpy as np
 
-from bundling_pde.analysis import small_bu_shape
-from bundling_pde.continuation import BundlingFamily
-from bundling_pde.plotting import save_figure
-from bundling_pde.scene import Scene
-from bundling_pde.stability import critical_point
+from bundling_pde.analysis.asymptotics import small_bu_shape
+from bundling_pde.analysis.continuation import BundlingFamily
+from bundling_pde.analysis.stability import critical_point
+from bundling_pde.io.plotting import save_figure
+from bundling_pde.model.scene import Scene
 
 OUT = Path(__file__).parents[1] / "output"
 QUICK = {"grid_points": 32}  # test resolution (tests/test_scripts.py)

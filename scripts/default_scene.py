@@ -15,10 +15,10 @@ from pathlib import Path
 import matplotlib.pyplot as plt
 import numpy as np
 
-from bundling_pde.plotting import plot_bending_energy, plot_shapes_3d, save_figure
-from bundling_pde.run import steady_state
-from bundling_pde.scene import Scene
-from bundling_pde.storage import load_run
+from bundling_pde.io.plotting import plot_bending_energy, plot_shapes_3d, save_figure
+from bundling_pde.io.run import steady_state
+from bundling_pde.io.storage import load_run
+from bundling_pde.model.scene import Scene
 
 OUT = Path(__file__).parents[1] / "output"
 QUICK = {"grid_points": 32}  # test resolution (tests/test_scripts.py)

@@ -9,7 +9,7 @@ For a critical Bundling number Bu_c, the critical rotation rate
 is linear in :math:`h_0^2` (Fig. 19, shown dashed beyond the validity limit
 :math:`h_0/L < 0.09`) and in :math:`1/L^4` up to the weak :math:`\\ln(L/a)` in
 :math:`\\xi_\\perp` (Fig. 20), with the drag :math:`\\xi_\\perp = 4\\pi\\mu/\\ln(L/a)`
-of :mod:`bundling_pde.dimensional`, E = 1 GPa, mu = 12.8 Pa s. These are predictions
+of :mod:`bundling_pde.analysis.dimensional`, E = 1 GPa, mu = 12.8 Pa s. These are predictions
 (lines), not the paper's measurements. The inset of Fig. 19 shows the computed
 critical Bu (the fold of the weakly bent branch, continuation at n = 48, eps_a =
 1e-3) against h0/L beside the paper's measured band 2.15 +- 0.2. Run ``python
@@ -23,15 +23,15 @@ from pathlib import Path
 
 import numpy as np
 
-from bundling_pde import dimensional as dim
+from bundling_pde.analysis import dimensional as dim
 
 BU_CRITICAL = None  # None: the computed fold of the weakly bent branch (2.108)
 
 
 def computed_critical_bu(grid_points: int = 128) -> float:
     """The crossing onset: the first fold of the weakly bent branch (continuation)."""
-    from bundling_pde.continuation import continue_branch
-    from bundling_pde.scene import Scene
+    from bundling_pde.analysis.continuation import continue_branch
+    from bundling_pde.model.scene import Scene
 
     branch = continue_branch(
         Scene.two_filaments(1.0), bu_max=3.0, grid_points=grid_points, max_folds=1
@@ -45,8 +45,8 @@ INSET_EPS_H = (0.06, 0.08, 0.1, 0.12, 0.14)
 def critical_bu_against_eps_h(eps_h_values=INSET_EPS_H, grid_points: int = 48):
     """Fold Bu of the weakly bent branch for each h0/L (eps_a = 1e-3); NaN where the
     continuation finds no fold below Bu = 4."""
-    from bundling_pde.continuation import continue_branch
-    from bundling_pde.scene import Scene
+    from bundling_pde.analysis.continuation import continue_branch
+    from bundling_pde.model.scene import Scene
 
     out = []
     for eh in eps_h_values:

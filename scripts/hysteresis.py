@@ -17,10 +17,10 @@ from pathlib import Path
 import matplotlib.pyplot as plt
 import numpy as np
 
-from bundling_pde.continuation import continue_branch
-from bundling_pde.plotting import save_figure
-from bundling_pde.scene import Scene
-from bundling_pde.sweeps import default_bu_values, hysteresis
+from bundling_pde.analysis.continuation import continue_branch
+from bundling_pde.io.plotting import save_figure
+from bundling_pde.io.sweeps import default_bu_values, hysteresis
+from bundling_pde.model.scene import Scene
 
 OUT = Path(__file__).parents[1] / "output"
 QUICK = {

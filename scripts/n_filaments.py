@@ -29,16 +29,16 @@ from pathlib import Path
 import matplotlib.pyplot as plt
 from pde import CallbackTracker
 
-from bundling_pde.diagnostics import classify_regime, validity
-from bundling_pde.plotting import (
+from bundling_pde.analysis.diagnostics import classify_regime, validity
+from bundling_pde.io.plotting import (
     plot_shapes_3d,
     save_figure,
     shape_limit,
     validity_note,
 )
-from bundling_pde.run import make_pde, solve_scene
-from bundling_pde.scene import Scene
-from bundling_pde.trackers import WindingTracker
+from bundling_pde.io.run import make_pde, solve_scene
+from bundling_pde.io.trackers import WindingTracker
+from bundling_pde.model.scene import Scene
 
 OUT = Path(__file__).parents[1] / "output"
 ASYMMETRIC = Scene([[0, -1 / 6], [0, 5 / 6], [0, 1 / 6]], 30.0, eps_h=0.3)

@@ -22,12 +22,12 @@ from pathlib import Path
 import matplotlib.pyplot as plt
 import numpy as np
 
-from bundling_pde.continuation import BundlingFamily, continue_branch
-from bundling_pde.diagnostics import winding_angle
-from bundling_pde.operators import clamped_free_operators
-from bundling_pde.plotting import save_figure
-from bundling_pde.scene import Scene
-from bundling_pde.steady import SteadyStateNotFound
+from bundling_pde.analysis.continuation import BundlingFamily, continue_branch
+from bundling_pde.analysis.diagnostics import winding_angle
+from bundling_pde.io.plotting import save_figure
+from bundling_pde.model.operators import clamped_free_operators
+from bundling_pde.model.scene import Scene
+from bundling_pde.numerics.newton import SteadyStateNotFound
 
 OUT = Path(__file__).parents[1] / "output"
 EPS_H = (0.02, 0.05, 0.1, 0.2, 0.3)

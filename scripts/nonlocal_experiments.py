@@ -19,9 +19,9 @@ from pathlib import Path
 
 import matplotlib.pyplot as plt
 
-from bundling_pde import dimensional as dim
-from bundling_pde.plotting import save_figure
-from bundling_pde.scene import Repulsion, Scene
+from bundling_pde.analysis import dimensional as dim
+from bundling_pde.io.plotting import save_figure
+from bundling_pde.model.scene import Repulsion, Scene
 
 sys.path.insert(0, str(Path(__file__).parent))
 from nonlocal_error_map import crossing_onset  # noqa: E402

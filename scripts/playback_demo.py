@@ -15,9 +15,9 @@ import json
 import sys
 from pathlib import Path
 
-from bundling_pde.playback import play
-from bundling_pde.run import solve_scene
-from bundling_pde.scene import Scene
+from bundling_pde.io.playback import play
+from bundling_pde.io.run import solve_scene
+from bundling_pde.model.scene import Scene
 
 OUT = Path(__file__).parents[1] / "output"
 QUICK = {"grid_points": 64, "t_end": 0.5, "max_frames": 8}

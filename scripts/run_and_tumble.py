@@ -2,7 +2,7 @@
 
 Two filaments at Bu = 50 (per filament). Each cycle runs for `run_time`, then
 filament 1 reverses its motor (Bu = -50) for `tumble_time` and the run resumes
-(``bundling_pde.protocols.RotationProtocol.run_and_tumble``). The bending energy and
+(``bundling_pde.model.protocols.RotationProtocol.run_and_tumble``). The bending energy and
 the winding of r1 - r2 are recorded over the whole protocol. Writes
 ``output/run_and_tumble.png``.
 
@@ -17,11 +17,11 @@ from pathlib import Path
 import matplotlib.pyplot as plt
 import numpy as np
 
-from bundling_pde.plotting import plot_bending_energy, save_figure
-from bundling_pde.protocols import ProtocolPDE, RotationProtocol
-from bundling_pde.run import solve_scene
-from bundling_pde.scene import Scene
-from bundling_pde.trackers import WindingTracker
+from bundling_pde.io.plotting import plot_bending_energy, save_figure
+from bundling_pde.io.run import solve_scene
+from bundling_pde.io.trackers import WindingTracker
+from bundling_pde.model.protocols import ProtocolPDE, RotationProtocol
+from bundling_pde.model.scene import Scene
 
 OUT = Path(__file__).parents[1] / "output"
 QUICK = {

@@ -3,7 +3,7 @@
 Fig. 2: the symmetric pair of ``scenes/two_filaments.toml`` (bases h0 apart, length
 L = h0/eps_h, clamped and rotated at s = 0). Fig. 8: six filaments evenly on the
 circle of diameter h0 (``Scene.ring``), Bu_N = 40. Both are drawn by
-:func:`bundling_pde.plotting.show_scene` from a scene file, as a user would see their
+:func:`bundling_pde.io.plotting.show_scene` from a scene file, as a user would see their
 own scene before running it. Writes ``output/scene_pair.png`` and
 ``output/scene_ring.png``.
 
@@ -14,8 +14,8 @@ from __future__ import annotations
 
 from pathlib import Path
 
-from bundling_pde.plotting import show_scene
-from bundling_pde.scene import Scene
+from bundling_pde.io.plotting import show_scene
+from bundling_pde.model.scene import Scene
 
 OUT = Path(__file__).parents[1] / "output"
 PAIR = Path(__file__).parents[1] / "scenes" / "two_filaments.toml"

@@ -13,8 +13,11 @@ from pathlib import Path
 import matplotlib.pyplot as plt
 import numpy as np
 
-from bundling_pde.analysis import tip_model_bundling_number, tip_model_critical
-from bundling_pde.plotting import save_figure
+from bundling_pde.analysis.asymptotics import (
+    tip_model_bundling_number,
+    tip_model_critical,
+)
+from bundling_pde.io.plotting import save_figure
 
 OUT = Path(__file__).parents[1] / "output"
 QUICK = {"num": 100}  # test resolution (tests/test_scripts.py)

@@ -20,16 +20,16 @@ import matplotlib.pyplot as plt
 import numpy as np
 from pde import CallbackTracker
 
-from bundling_pde.diagnostics import classify_regime, validity
-from bundling_pde.plotting import (
+from bundling_pde.analysis.diagnostics import classify_regime, validity
+from bundling_pde.io.plotting import (
     plot_bending_energy,
     plot_shapes_3d,
     save_figure,
     shape_limit,
     validity_note,
 )
-from bundling_pde.run import make_pde, solve_scene
-from bundling_pde.scene import Scene
+from bundling_pde.io.run import make_pde, solve_scene
+from bundling_pde.model.scene import Scene
 
 OUT = Path(__file__).parents[1] / "output"
 DYNAMICS = (2.0, 30.0, 60.0)

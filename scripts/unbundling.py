@@ -13,7 +13,7 @@ Bu (N = 6 at Bu_N = 40 only crosses), the bundled state is made at Bu_N = 60 (Fi
 9) and continued at Bu: it lies on the bundled branch, which persists far below the
 bundling threshold (hysteresis, Fig. 7).
 
-Measured, from the largest winding (units of pi, ``bundling_pde.diagnostics``):
+Measured, from the largest winding (units of pi, ``bundling_pde.analysis.diagnostics``):
 bundling takes ``t_bundle`` (some pair first turns by 3 pi from straight); unbundling
 ``t_unbundle``, the first moment every pair of a reversed and a co-rotating filament
 turns by less than 3 pi (infinite if it never does), and ``t_half``, when the largest
@@ -37,20 +37,20 @@ import matplotlib.pyplot as plt
 import numpy as np
 from pde import CallbackTracker
 
-from bundling_pde.diagnostics import (
+from bundling_pde.analysis.diagnostics import (
     classify_regime,
     pair_distances,
     validity,
     winding_angle,
 )
-from bundling_pde.plotting import (
+from bundling_pde.io.plotting import (
     plot_shapes_3d,
     save_figure,
     shape_limit,
     validity_note,
 )
-from bundling_pde.run import make_pde, solve_scene
-from bundling_pde.scene import Scene
+from bundling_pde.io.run import make_pde, solve_scene
+from bundling_pde.model.scene import Scene
 
 OUT = Path(__file__).parents[1] / "output"
 CASES = {  # name: (N, Bu, reversed filaments, 0-based)

@@ -39,10 +39,10 @@ import numpy as np
 from pde import CallbackTracker
 from pde.trackers.base import FinishedSimulation
 
-from bundling_pde.diagnostics import pair_distances
-from bundling_pde.plotting import COLORS, save_figure
-from bundling_pde.run import make_pde, solve_scene
-from bundling_pde.scene import Repulsion, Scene
+from bundling_pde.analysis.diagnostics import pair_distances
+from bundling_pde.io.plotting import COLORS, save_figure
+from bundling_pde.io.run import make_pde, solve_scene
+from bundling_pde.model.scene import Repulsion, Scene
 
 sys.path.insert(0, str(Path(__file__).parent))
 from unbundling import CASES, SEPARATED  # noqa: E402

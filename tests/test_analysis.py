@@ -8,7 +8,7 @@ import numpy as np
 import pytest
 from numpy.polynomial import Polynomial
 
-from bundling_pde.analysis import (
+from bundling_pde.analysis.asymptotics import (
     TOY_MODEL_CRITICAL_B,
     TOY_MODEL_CRITICAL_DISTANCE,
     bundling_instability_estimate,
@@ -51,9 +51,9 @@ def _fd_derivatives(func, s: np.ndarray, h: float = 1e-2):
 def test_small_bu_coefficient_is_the_pde_tip_slope(eps_a, eps_h):
     """The O(Bu) tip of the steady PDE is x(1) = c Bu / 8 with the coefficient c of
     the small-Bu problem (3/2 for the paper's values): Newton on the reduced pair."""
-    from bundling_pde.ring import RingPDE
-    from bundling_pde.scene import Scene
-    from bundling_pde.steady import newton_steady_state
+    from bundling_pde.model.ring import RingPDE
+    from bundling_pde.model.scene import Scene
+    from bundling_pde.numerics.newton import newton_steady_state
 
     bu = 1e-3
     eq = RingPDE(Scene.two_filaments(bu, eps_a=eps_a, eps_h=eps_h, repulsion=None))

@@ -11,7 +11,7 @@ import numpy as np
 import pytest
 
 from bundling_pde.cli import main
-from bundling_pde.storage import load_run
+from bundling_pde.io.storage import load_run
 
 SCENE = Path(__file__).parents[1] / "scenes" / "two_filaments.toml"
 KEYS = {"tip", "bending_energy", "min_distance", "regime", "residual", "grid_points"}

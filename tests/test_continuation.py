@@ -8,13 +8,13 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from bundling_pde.cli import main
-from bundling_pde.continuation import (
+from bundling_pde.analysis.continuation import (
     BundlingFamily,
     continue_branch,
     leading_eigenvalues,
 )
-from bundling_pde.scene import Scene
+from bundling_pde.cli import main
+from bundling_pde.model.scene import Scene
 
 SCENE = Path(__file__).parents[1] / "scenes" / "two_filaments.toml"
 

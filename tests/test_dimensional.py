@@ -7,7 +7,7 @@ import math
 import numpy as np
 import pytest
 
-from bundling_pde import dimensional as dim
+from bundling_pde.analysis import dimensional as dim
 
 # filament L = 180 mm, a = 0.44 mm of Fig. 19 at the smallest separation
 PARAMS = {"E": 1e9, "a": 0.44e-3, "L": 0.18, "h0": 10e-3, "mu": 12.8}

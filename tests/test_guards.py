@@ -5,12 +5,12 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from bundling_pde import guards
 from bundling_pde.cli import main
-from bundling_pde.model import BundlingPDE
-from bundling_pde.ring import RingPDE
-from bundling_pde.run import solve_scene
-from bundling_pde.scene import Repulsion, Scene
+from bundling_pde.io.run import solve_scene
+from bundling_pde.model import guards
+from bundling_pde.model.full import BundlingPDE
+from bundling_pde.model.ring import RingPDE
+from bundling_pde.model.scene import Repulsion, Scene
 
 RADIUS = 0.01  # eps_a / eps_h for the paper's values
 
@@ -138,7 +138,7 @@ def test_explicit_step_far_above_limit_is_stopped():
 
 def test_solver_instability_message_says_where():
     """Step collapse in our solver reports the closest pair (describe_instability)."""
-    from bundling_pde.solver import SolverInstability
+    from bundling_pde.numerics.rosenbrock import SolverInstability
 
     scene = Scene.two_filaments(60.0, repulsion=Repulsion(strength=3000))
     with pytest.raises(SolverInstability, match="closest pair: filaments 1 and 2"):

@@ -13,11 +13,11 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from bundling_pde import html_view
 from bundling_pde.cli import main
-from bundling_pde.run import solve_scene
-from bundling_pde.scene import Scene
-from bundling_pde.storage import load_run
+from bundling_pde.io import html_view
+from bundling_pde.io.run import solve_scene
+from bundling_pde.io.storage import load_run
+from bundling_pde.model.scene import Scene
 
 
 @pytest.fixture(scope="module")

@@ -5,11 +5,11 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from bundling_pde.model import BundlingPDE
-from bundling_pde.operators import clamped_free_operators
-from bundling_pde.ring import RingPDE, beta_n
-from bundling_pde.run import make_pde, solve_scene
-from bundling_pde.scene import Repulsion, Scene
+from bundling_pde.io.run import make_pde, solve_scene
+from bundling_pde.model.full import BundlingPDE
+from bundling_pde.model.operators import clamped_free_operators
+from bundling_pde.model.ring import RingPDE, beta_n
+from bundling_pde.model.scene import Repulsion, Scene
 
 ASYMMETRIC = Scene([[0, -0.5], [0.1, 0.5], [0.6, 0.1]], [30, 20, -10])
 
@@ -145,7 +145,7 @@ def test_reduced_ring_solve_equals_full_solve(num):
 def test_time_dependence_reaches_every_path(rng):
     """A protocol's Bu(t) is seen by the numpy rate, the compiled rate and the
     Jacobian alike: in the tumble the rotlet of the reversed filament flips."""
-    from bundling_pde.protocols import ProtocolPDE, RotationProtocol
+    from bundling_pde.model.protocols import ProtocolPDE, RotationProtocol
 
     prot = RotationProtocol.run_and_tumble(
         [30, 20, -10], reversed_filaments=[0], run_time=0.5, tumble_time=0.2, cycles=1
@@ -179,14 +179,29 @@ def test_a_subclass_cannot_override_the_bundling_numbers():
                 return np.zeros(3)
 
 
-@pytest.mark.parametrize("old, new", [("reduced", "ring")])
-def test_moved_module_names_still_import(old, new):
-    """An old module name imports its new module, with a DeprecationWarning."""
+def _moved():
+    from bundling_pde._compat import MOVED
+
+    return sorted(MOVED.items())
+
+
+@pytest.mark.parametrize("old_name, new_name", _moved())
+def test_moved_module_names_still_import(old_name, new_name):
+    """Every old flat module name imports its new module, with a DeprecationWarning."""
     import importlib
     import sys
 
-    old_name = "bundling_pde" + "." + old  # spelled apart: the names are data here
-    module = importlib.import_module("bundling_pde" + "." + new)
+    module = importlib.import_module(new_name)
     sys.modules.pop(old_name, None)
     with pytest.warns(DeprecationWarning, match="moved to"):
         assert importlib.import_module(old_name) is module
+
+
+def test_old_package_level_names_still_resolve():
+    """``bundling_pde.model`` and ``bundling_pde.analysis`` were modules: their names
+    still import from the packages that took their place."""
+    from bundling_pde.analysis import log_factor, small_bu_x1_polynomial  # noqa: F401
+    from bundling_pde.model import BundlingPDE as Old
+    from bundling_pde.model import make_grid  # noqa: F401
+
+    assert Old is BundlingPDE

@@ -5,11 +5,11 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from bundling_pde.diagnostics import pair_distances, winding_angle
-from bundling_pde.protocols import ProtocolPDE, RotationProtocol
-from bundling_pde.run import make_pde, solve_scene
-from bundling_pde.scene import Scene
-from bundling_pde.trackers import WindingTracker
+from bundling_pde.analysis.diagnostics import pair_distances, winding_angle
+from bundling_pde.io.run import make_pde, solve_scene
+from bundling_pde.io.trackers import WindingTracker
+from bundling_pde.model.protocols import ProtocolPDE, RotationProtocol
+from bundling_pde.model.scene import Scene
 
 
 def test_protocol_is_piecewise_constant_and_validated():

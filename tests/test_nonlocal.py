@@ -8,11 +8,11 @@ from conftest import slope
 from scipy.integrate import quad
 
 from bundling_pde import Scene
-from bundling_pde.model import BundlingPDE
-from bundling_pde.nonlocal_model import NonlocalPDE, pair_flow
-from bundling_pde.operators import clamped_free_operators
-from bundling_pde.run import make_pde
-from bundling_pde.steady import newton_steady_state
+from bundling_pde.io.run import make_pde
+from bundling_pde.model.full import BundlingPDE
+from bundling_pde.model.nonlocal_model import NonlocalPDE, pair_flow
+from bundling_pde.model.operators import clamped_free_operators
+from bundling_pde.numerics.newton import newton_steady_state
 
 
 def bent_pair(n: int) -> np.ndarray:

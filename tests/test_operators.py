@@ -7,7 +7,7 @@ import pytest
 from conftest import slope
 from scipy import sparse
 
-from bundling_pde.operators import clamped_free_operators
+from bundling_pde.model.operators import clamped_free_operators
 
 BETA1 = 1.8751040687119611  # first clamped-free beam root, lambda_1 = BETA1**4
 GRIDS = [32, 64, 128, 256]
@@ -95,7 +95,7 @@ def test_bad_grid_size():
 @pytest.mark.parametrize("n", [8, 9, 33, 128])
 def test_sparse_construction_equals_dense_reference(n):
     """The sparse build gives exactly the matrices of the dense ghost extension."""
-    from bundling_pde.operators import CLOSURE_POINTS, _ghost_weights
+    from bundling_pde.model.operators import CLOSURE_POINTS, _ghost_weights
 
     h = 1.0 / n
     ext = np.zeros((n + 4, n))

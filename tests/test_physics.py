@@ -6,10 +6,10 @@ import numpy as np
 import pytest
 from conftest import slope
 
-from bundling_pde.analysis import small_bu_x1, small_bu_y2
-from bundling_pde.run import make_pde, steady_state, summarize
-from bundling_pde.scene import Scene
-from bundling_pde.steady import SteadyStateNotFound, newton_steady_state
+from bundling_pde.analysis.asymptotics import small_bu_x1, small_bu_y2
+from bundling_pde.io.run import make_pde, steady_state, summarize
+from bundling_pde.model.scene import Scene
+from bundling_pde.numerics.newton import SteadyStateNotFound, newton_steady_state
 
 
 def newton(bu, n, **kwargs):

@@ -10,11 +10,11 @@ import h5py
 import numpy as np
 import pytest
 
-from bundling_pde import playback
 from bundling_pde.cli import main
-from bundling_pde.run import solve_scene
-from bundling_pde.scene import Scene
-from bundling_pde.storage import load_run
+from bundling_pde.io import playback
+from bundling_pde.io.run import solve_scene
+from bundling_pde.io.storage import load_run
+from bundling_pde.model.scene import Scene
 
 SCENE = Path(__file__).parents[1] / "scenes" / "two_filaments.toml"
 PNG = b"\x89PNG\r\n\x1a\n"

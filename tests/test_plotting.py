@@ -6,8 +6,8 @@ import matplotlib.colors as mcolors
 import numpy as np
 import pytest
 
-from bundling_pde.plotting import plot_scene, show_scene, validity_note
-from bundling_pde.scene import Scene
+from bundling_pde.io.plotting import plot_scene, show_scene, validity_note
+from bundling_pde.model.scene import Scene
 
 
 def base_markers(ax):

@@ -5,7 +5,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from bundling_pde.scene import Repulsion, Scene
+from bundling_pde.model.scene import Repulsion, Scene
 
 
 def test_ring_and_bundling_number_conversion():

@@ -27,7 +27,7 @@ CALLS: dict[str, dict] = {}  # QUICK of scripts that do not define it yet
 
 def check_default_scene(result, out):
     """Bu = 30 from straight: the steady crossing, E_b ~ Bu, stored and drawn."""
-    from bundling_pde.storage import load_run
+    from bundling_pde.io.storage import load_run
 
     assert result["regime"] == "crossing"
     assert 25 < result["bending_energy"][0] < 40

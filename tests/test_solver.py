@@ -9,12 +9,12 @@ from conftest import slope
 from scipy import sparse
 from scipy.linalg import expm
 
-import bundling_pde.solver  # noqa: F401  (registers "rosenbrock")
-from bundling_pde.linsolve import ShiftedFactorizer
-from bundling_pde.operators import clamped_free_operators
-from bundling_pde.run import make_pde
-from bundling_pde.scene import Scene
-from bundling_pde.solver import SolverInstability
+import bundling_pde.numerics.rosenbrock  # noqa: F401  (registers "rosenbrock")
+from bundling_pde.io.run import make_pde
+from bundling_pde.model.operators import clamped_free_operators
+from bundling_pde.model.scene import Scene
+from bundling_pde.numerics.linsolve import ShiftedFactorizer
+from bundling_pde.numerics.rosenbrock import SolverInstability
 
 
 class BeamPDE(pde.PDEBase):
@@ -139,11 +139,11 @@ def test_unstable_run_stops_with_message():
 def test_solver_rejects_bad_options():
     eq = BeamPDE(16)
     with pytest.raises(ValueError, match="rtol"):
-        bundling_pde.solver.RosenbrockSolver(eq, rtol=-1)
+        bundling_pde.numerics.rosenbrock.RosenbrockSolver(eq, rtol=-1)
     with pytest.raises(TypeError, match="jacobian"):
-        bundling_pde.solver.RosenbrockSolver(pde.DiffusionPDE())
+        bundling_pde.numerics.rosenbrock.RosenbrockSolver(pde.DiffusionPDE())
     with pytest.raises(ValueError, match="linear_solver"):
-        bundling_pde.solver.RosenbrockSolver(eq, linear_solver="dense")
+        bundling_pde.numerics.rosenbrock.RosenbrockSolver(eq, linear_solver="dense")
 
 
 @pytest.mark.parametrize("reduce", [True, False])

@@ -6,10 +6,9 @@ import numpy as np
 import pytest
 from scipy import sparse
 
-from bundling_pde.analysis import small_bu_shape
-from bundling_pde.continuation import BundlingFamily, leading_eigenvalues
-from bundling_pde.scene import Scene
-from bundling_pde.stability import (
+from bundling_pde.analysis.asymptotics import small_bu_shape
+from bundling_pde.analysis.continuation import BundlingFamily, leading_eigenvalues
+from bundling_pde.analysis.stability import (
     ansatz_base_state,
     ansatz_leading_eigenvalues,
     critical_point_track,
@@ -18,12 +17,13 @@ from bundling_pde.stability import (
     reference_critical_point,
     zero_crossing,
 )
+from bundling_pde.model.scene import Scene
 
 
 def test_fourth_order_d4_order_and_beam_eigenvalue():
     from numpy.polynomial import Polynomial
 
-    from bundling_pde.analysis import _solve_clamped_free
+    from bundling_pde.analysis.asymptotics import _solve_clamped_free
 
     u = _solve_clamped_free(Polynomial([1, 2, 0, 0, 0, 3]))  # degree 9, meets BCs
     errs = []

@@ -5,9 +5,9 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from bundling_pde.diagnostics import SLOPE_LIMIT, validity
-from bundling_pde.run import steady_state
-from bundling_pde.scene import Scene
+from bundling_pde.analysis.diagnostics import SLOPE_LIMIT, validity
+from bundling_pde.io.run import steady_state
+from bundling_pde.model.scene import Scene
 
 S = (np.arange(64) + 0.5) / 64
 
@@ -60,7 +60,7 @@ def test_bad_input():
 def test_continuation_rows_report_validity():
     """Every branch point reported by the continuation carries the verdict: the
     weakly bent pair up to Bu = 1 keeps small slopes, growing with Bu."""
-    from bundling_pde.continuation import continue_branch
+    from bundling_pde.analysis.continuation import continue_branch
 
     branch = continue_branch(Scene.two_filaments(1.0), bu_max=1.0, grid_points=32)
     rows = branch.table()

@@ -107,7 +107,7 @@ import numba as nb
 import numpy as np
 from scipy import sparse
 
-from .model import BundlingPDE
+from .full import BundlingPDE
 from .operators import clamped_free_operators
 from .scene import Scene
 
@@ -184,7 +184,7 @@ class NonlocalPDE(BundlingPDE):
     r"""The bundling model with the rotlet and stokeslet line integrals.
 
     Args:
-        scene (:class:`~bundling_pde.scene.Scene`): filaments and parameters
+        scene (:class:`~bundling_pde.model.scene.Scene`): filaments and parameters
         rotlet (str): form of the rotlet kernel, one of :data:`KERNEL_MODES`; default
             from the scene's ``hydrodynamics_model`` (see :data:`MODEL_KERNELS`)
         stokeslet (str): form of the stokeslet kernel (``off`` if the scene has no
@@ -309,7 +309,7 @@ class NonlocalPDE(BundlingPDE):
 
     def make_evolution_rate(self, state, backend) -> Callable:
         """Not offered: the pair integrals are compiled kernels called from numpy, so
-        use the numpy backend (the default of :func:`~bundling_pde.run.solve_scene`).
+        use the numpy backend (the default of :func:`~bundling_pde.io.run.solve_scene`).
 
         Raises:
             NotImplementedError: always

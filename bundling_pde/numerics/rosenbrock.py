@@ -14,7 +14,7 @@ and second order for any Jacobian approximation:
 
 with :math:`\gamma = 1 + 1/\sqrt{2}`. Either takes one LU factorisation of
 :math:`I - \gamma\tau J` per step, banded (LAPACK) or sparse (SuperLU), see
-:mod:`bundling_pde.linsolve`. The embedded solution (for ROS2 the linearly implicit
+:mod:`bundling_pde.numerics.linsolve`. The embedded solution (for ROS2 the linearly implicit
 Euler :math:`y_n + \tau k_1`, error estimate :math:`\tfrac{1}{2}\tau(k_1 + k_2)`)
 controls the step to ``atol + rtol |y|``. The integrator keeps its step size across
 py-pde's tracker intervals (it overrides ``make_stepper``), so a run at steady state
@@ -126,12 +126,12 @@ class RosenbrockSolver(SolverBase):
             scheme (str): ``"ros34pw2"`` (third order, default) or ``"ros2"``
             linear_solver (str): factorisation of :math:`I - \gamma\tau J`:
                 ``"banded"``, ``"splu"`` or ``"auto"`` (banded when narrow; see
-                :mod:`bundling_pde.linsolve`)
+                :mod:`bundling_pde.numerics.linsolve`)
             step_monitor (callable): ``step_monitor(t, dt)``, called after every
                 step attempt; when it returns a reason (not `None`) the run ends
-                at that step with :class:`~bundling_pde.interrupt.RunStopped`
+                at that step with :class:`~bundling_pde.numerics.interrupt.RunStopped`
                 (the state and ``info["t_stopped"]`` hold the last accepted step;
-                see :class:`~bundling_pde.interrupt.StepMonitor`)
+                see :class:`~bundling_pde.numerics.interrupt.StepMonitor`)
         """
         super().__init__(pde, backend=backend)
         for name, value in (("rtol", rtol), ("atol", atol)):

@@ -33,9 +33,9 @@ check it).
 Stability: the leading eigenvalues (largest real part) of :math:`J` at every point,
 dense :func:`numpy.linalg.eigvals` up to :data:`DENSE_EIGEN_LIMIT` unknowns,
 otherwise shift-invert :func:`scipy.sparse.linalg.eigs` about zero. A symmetric ring
-is continued with the reduced equation (:class:`~bundling_pde.ring.RingPDE`), so its
+is continued with the reduced equation (:class:`~bundling_pde.model.ring.RingPDE`), so its
 eigenvalues are those of ring-symmetric perturbations only; ``full_spectrum=True``
-takes them from the full :class:`~bundling_pde.model.BundlingPDE` at the expanded
+takes them from the full :class:`~bundling_pde.model.full.BundlingPDE` at the expanded
 state instead. The folds of the symmetric pair, their convergence in n and the wall
 times are in the README (section "Steady states, folds and hysteresis", with the
 commands that measure them).
@@ -62,13 +62,12 @@ import numpy as np
 from scipy import sparse
 from scipy.sparse.linalg import eigs, spsolve
 
+from ..model.factory import DEFAULT_GRID_POINTS, make_pde
+from ..model.full import BundlingPDE, make_grid
+from ..model.ring import RingPDE
+from ..model.scene import Scene
+from ..numerics.newton import SteadyStateNotFound, newton_solve, residual_target
 from .diagnostics import describe_state, validity
-from .factory import DEFAULT_GRID_POINTS, make_pde
-from .model import BundlingPDE, make_grid
-from .operators import residual_target
-from .ring import RingPDE
-from .scene import Scene
-from .steady import SteadyStateNotFound, newton_solve
 
 _logger = logging.getLogger(__name__)
 
@@ -80,13 +79,13 @@ class BundlingFamily:
     r"""The steady problem :math:`f(\mathbf u, p) = 0` along a one-parameter family.
 
     Args:
-        scene (:class:`~bundling_pde.scene.Scene`): the scene; its Bundling numbers
+        scene (:class:`~bundling_pde.model.scene.Scene`): the scene; its Bundling numbers
             fix the direction of the family
         filament (int or None): `None` scales every filament's Bu together and `p` is
             the first filament's Bu; an index k (0-based) varies only
             :math:`\mathrm{Bu}_k = p`
         grid_points (int): number of points along the arclength
-        reduce (bool or None): see :func:`~bundling_pde.factory.make_pde`; a single
+        reduce (bool or None): see :func:`~bundling_pde.model.factory.make_pde`; a single
             filament's Bu breaks ring symmetry, so then the full PDE is used
     """
 
@@ -167,7 +166,7 @@ class BundlingFamily:
 
     def tolerance(self, u: np.ndarray, tol: float) -> float:
         """Residual target: `tol`, raised to the round-off floor of the fourth
-        difference (as in :func:`~bundling_pde.steady.newton_steady_state`)."""
+        difference (as in :func:`~bundling_pde.numerics.newton.newton_steady_state`)."""
         return residual_target(tol, self.grid_points, float(np.abs(u).max()))
 
     def state(self, u: np.ndarray):
@@ -357,7 +356,7 @@ class Branch:
 
     def row(self, i: int) -> dict[str, Any]:
         """Branch table row `i` (JSON-ready): ``bu``, ``bundling_numbers``, the keys
-        of :func:`~bundling_pde.diagnostics.describe_state`, ``eigenvalues``,
+        of :func:`~bundling_pde.analysis.diagnostics.describe_state`, ``eigenvalues``,
         ``stable`` and ``validity``."""
         fam = self.family
         state = fam.state(self.states[i])
@@ -438,7 +437,7 @@ def continue_branch(
     [`bu_min`, `bu_max`].
 
     Args:
-        scene (:class:`~bundling_pde.scene.Scene`): the scene (its Bu values give the
+        scene (:class:`~bundling_pde.model.scene.Scene`): the scene (its Bu values give the
             direction of the family, see :class:`BundlingFamily`)
         bu_start (float): first parameter value (started by Newton from `state`, or
             from the straight state)

@@ -2,7 +2,7 @@ r"""The paper's analytical ansatz (Eq. ``guess``) and its linear stability
 (Eq. ``eq:linear``, Fig. 15), beside the exact spectrum of the numerical steady state.
 
 **Ansatz.** The small-Bu solution at :math:`\mathrm{Bu}_o = 1`,
-:math:`(x_o, y_o)` (:func:`~bundling_pde.analysis.small_bu_shape`), has its minimum
+:math:`(x_o, y_o)` (:func:`~bundling_pde.analysis.asymptotics.small_bu_shape`), has its minimum
 filament distance :math:`d = 2\sqrt{x^2+y^2}` at :math:`[s_{oc}, x_{oc}, y_{oc}]`.
 The same critical point :math:`[s_c, x_c, y_c](\mathrm{Bu})` is tracked on the
 numerical steady states of the symmetric pair (weakly bent branch, Newton from the
@@ -33,7 +33,7 @@ seven-point central stencil on nodes :math:`s_i = i h`, ghost values from the de
 polynomial through six nodes and the two end conditions), clamped at :math:`s = 0`,
 free at :math:`s = 1`; the repulsion is left out, as in the paper (it is below
 :math:`10^{-6}` at these distances). The same operator at a numerical steady state
-is the Jacobian of :class:`~bundling_pde.ring.RingPDE` (second order,
+is the Jacobian of :class:`~bundling_pde.model.ring.RingPDE` (second order,
 cell-centred) up to discretisation, which the tests check.
 
 The leading eigenvalue of the ansatz against Bu, its dependence on how the ansatz
@@ -63,11 +63,11 @@ import numpy as np
 from numpy.polynomial import Polynomial
 from scipy import sparse
 
-from .analysis import small_bu_x1_polynomial, small_bu_y2_polynomial
+from ..model.interactions import stokeslet_coefficient
+from ..model.operators import cell_centres
+from ..model.scene import DEFAULT_EPS_A, DEFAULT_EPS_H, Scene
+from .asymptotics import small_bu_x1_polynomial, small_bu_y2_polynomial
 from .continuation import BundlingFamily, leading_eigenvalues
-from .interactions import stokeslet_coefficient
-from .operators import cell_centres
-from .scene import DEFAULT_EPS_A, DEFAULT_EPS_H, Scene
 
 
 @lru_cache(maxsize=16)
@@ -201,11 +201,11 @@ def critical_point_track(
 
     Args:
         bu_values: increasing Bundling numbers
-        scene (:class:`~bundling_pde.scene.Scene` or None): a symmetric pair
+        scene (:class:`~bundling_pde.model.scene.Scene` or None): a symmetric pair
             (default: the paper's)
         grid_points (int): number of points along the arclength
     """
-    from .steady import SteadyStateNotFound
+    from ..numerics.newton import SteadyStateNotFound
 
     scene = Scene.two_filaments(1.0) if scene is None else scene.with_bundling_number(1)
     fam = BundlingFamily(scene, grid_points=grid_points)

@@ -41,7 +41,7 @@ class StepMonitor:
 
     Args:
         max_wall (float or None): wall-clock budget in seconds from :meth:`start`
-            (called by :func:`~bundling_pde.run.solve_scene` as the solve begins);
+            (called by :func:`~bundling_pde.io.run.solve_scene` as the solve begins);
             the run ends cleanly at the first step attempt after it is used up
         progress (callable or None): ``progress(t, dt, steps)``, called at most
             every `progress_every` seconds of wall time (e.g. to move a progress bar)

@@ -28,7 +28,7 @@ signed: a negative value is counter-rotation. The scene file is TOML::
     [hydrodynamics]      # optional
     bending_coupling = true
     model = "local"      # or "nonlocal", "rotlet", "stokeslet", "straight"
-                         # (bundling_pde.nonlocal_model)
+                         # (bundling_pde.model.nonlocal_model)
 
 A symmetric ring (paper, Sec. N filaments) may replace the ``[[filament]]`` tables by
 one ``[ring]`` table, giving either the per-filament number ``bu`` of the general
@@ -61,7 +61,7 @@ DEFAULT_EPS_A = 1e-3
 DEFAULT_EPS_H = 0.1
 """float: base spacing over length used throughout the paper"""
 HYDRODYNAMICS_MODELS = ("local", "nonlocal", "rotlet", "stokeslet", "straight")
-"""tuple: values of ``[hydrodynamics] model`` (see :mod:`bundling_pde.nonlocal_model`)"""
+"""tuple: values of ``[hydrodynamics] model`` (see :mod:`bundling_pde.model.nonlocal_model`)"""
 
 
 @dataclass(frozen=True)
@@ -136,7 +136,7 @@ class Scene:
             is included.
         hydrodynamics_model (str):
             ``"local"`` (the paper's PDE) or a form of the line integrals of
-            :mod:`~bundling_pde.nonlocal_model`: ``"nonlocal"`` (both kernels),
+            :mod:`~bundling_pde.model.nonlocal_model`: ``"nonlocal"`` (both kernels),
             ``"rotlet"`` or ``"stokeslet"`` (only that one nonlocal), ``"straight"``
             (the finite-length straight-line integrals).
     """

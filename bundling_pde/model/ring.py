@@ -16,7 +16,7 @@ Eq. ``eq:finalN`` (Eq. ``2filaments_components`` for N = 2):
     S_N = \sum_{j=2}^N \frac{1 - \cos\phi_j}{(2 - 2\cos\phi_j)^{(q+2)/2}}, \qquad
     \phi_j = (j-1)\theta,
 
-where the last term is the repulsion of :mod:`bundling_pde.scene` summed over the ring.
+where the last term is the repulsion of :mod:`bundling_pde.model.scene` summed over the ring.
 The paper's N-filament number is :math:`\mathrm{Bu}_N = (N-1)\mathrm{Bu}`. The state
 holds only filament 1 (labels ``x1, y1``); :meth:`RingPDE.expand` rebuilds the others.
 
@@ -36,8 +36,8 @@ import numpy as np
 from pde import FieldCollection, ScalarField
 from scipy import sparse
 
+from ..numerics.assembly import PatternAssembler
 from . import interactions as ia
-from .assembly import PatternAssembler
 from .base import FilamentPDE
 from .operators import clamped_free_operators
 from .scene import Scene
@@ -69,14 +69,14 @@ class RingPDE(FilamentPDE):
         K = 1 + \frac{\beta_N}{\ln\epsilon_a} - \mathcal{L}(|\mathbf{r}|),
 
     with :math:`\mathcal{L}` the stokeslet coefficient of
-    :mod:`bundling_pde.interactions` (at the distance :math:`|\mathbf{r}|` from the
+    :mod:`bundling_pde.model.interactions` (at the distance :math:`|\mathbf{r}|` from the
     centre) and :math:`K = 1` without bending coupling.
 
     Args:
-        scene (:class:`~bundling_pde.scene.Scene`): a ring scene
-            (:meth:`~bundling_pde.scene.Scene.ring_symmetry` must be N >= 2)
+        scene (:class:`~bundling_pde.model.scene.Scene`): a ring scene
+            (:meth:`~bundling_pde.model.scene.Scene.ring_symmetry` must be N >= 2)
         protocol (optional): Bundling numbers over time (see
-            :class:`~bundling_pde.base.FilamentPDE`); every filament must keep the
+            :class:`~bundling_pde.model.base.FilamentPDE`); every filament must keep the
             same value, or the ring is no longer symmetric
     """
 

@@ -1,6 +1,6 @@
 r"""Factorisation of the shifted Jacobian :math:`M = I - c J` of implicit steps.
 
-Every implicit step of :class:`~bundling_pde.solver.RosenbrockSolver` solves systems
+Every implicit step of :class:`~bundling_pde.numerics.rosenbrock.RosenbrockSolver` solves systems
 with :math:`M = I - c\,J`, where :math:`J` is the PDE's sparse Jacobian. Its sparsity
 pattern is fixed by the grid and the scene, so :class:`ShiftedFactorizer` analyses it
 once and then, per step, only moves values:

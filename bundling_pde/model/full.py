@@ -31,8 +31,8 @@ import numpy as np
 from pde import FieldCollection
 from scipy import sparse
 
+from ..numerics.assembly import PatternAssembler
 from . import interactions as ia
-from .assembly import PatternAssembler
 from .base import FilamentPDE, bending_energy, make_grid, straight_state
 from .operators import clamped_free_operators
 from .scene import Scene
@@ -52,14 +52,14 @@ class BundlingPDE(FilamentPDE):
 
     with the stokeslet coefficient :math:`\mathcal{L} = \ln(\epsilon_h d)/
     \ln\epsilon_a` and the repulsion factor :math:`g` of
-    :mod:`bundling_pde.interactions`. Only the terms the scene switches on are
+    :mod:`bundling_pde.model.interactions`. Only the terms the scene switches on are
     evaluated: without repulsion or bending coupling those loops are skipped, in the
     numpy and the compiled path alike.
 
     Args:
-        scene (:class:`~bundling_pde.scene.Scene`): filaments and parameters
+        scene (:class:`~bundling_pde.model.scene.Scene`): filaments and parameters
         protocol (optional): Bundling numbers over time (see
-            :class:`~bundling_pde.base.FilamentPDE`)
+            :class:`~bundling_pde.model.base.FilamentPDE`)
     """
 
     def __init__(self, scene: Scene, *, protocol=None):
@@ -113,7 +113,7 @@ class BundlingPDE(FilamentPDE):
         return rate.reshape(data.shape)
 
     def _coupling(self, d2: np.ndarray) -> np.ndarray:
-        """Stokeslet coefficient of :mod:`bundling_pde.interactions` for squared
+        """Stokeslet coefficient of :mod:`bundling_pde.model.interactions` for squared
         distances `d2`."""
         return ia.stokeslet_coefficient(d2, self.scene.eps_a, self.scene.eps_h)
 

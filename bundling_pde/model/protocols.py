@@ -3,7 +3,7 @@ r"""Time-dependent rotation: each filament's Bundling number as a function of ti
 Bacteria tumble by reversing one or more motors for a short time and then return to
 the run. With :class:`RotationProtocol` every filament's :math:`\mathrm{Bu}_j(t)` is
 a piecewise-constant function of time, and :class:`ProtocolPDE` solves the full
-equation of :mod:`bundling_pde.model` with those values, so repeated bundling and
+equation of :mod:`bundling_pde.model.full` with those values, so repeated bundling and
 unbundling cycles run in one py-pde solve (on either backend; the rate depends on
 time explicitly).
 
@@ -27,7 +27,7 @@ from collections.abc import Sequence
 
 import numpy as np
 
-from .model import BundlingPDE
+from .full import BundlingPDE
 from .scene import Scene
 
 
@@ -115,7 +115,7 @@ class ProtocolPDE(BundlingPDE):
     Jacobian and the compiled rate all evaluate the protocol at time t.
 
     Args:
-        scene (:class:`~bundling_pde.scene.Scene`): bases and parameters (its own
+        scene (:class:`~bundling_pde.model.scene.Scene`): bases and parameters (its own
             Bundling numbers are replaced by the protocol's)
         protocol (:class:`RotationProtocol`): Bu of every filament over time
     """

@@ -2,8 +2,8 @@
 need" is decided.
 
 A symmetric ring of identical filaments (the paper's pair included) is solved as one
-filament with the reduced equation (:class:`~bundling_pde.ring.RingPDE`); any other
-scene with the full :class:`~bundling_pde.model.BundlingPDE`. Terms that are off in
+filament with the reduced equation (:class:`~bundling_pde.model.ring.RingPDE`); any other
+scene with the full :class:`~bundling_pde.model.full.BundlingPDE`. Terms that are off in
 the scene (repulsion, bending coupling) are skipped inside the PDE. A new model is one
 more branch here.
 
@@ -18,7 +18,7 @@ from __future__ import annotations
 import numpy as np
 
 from .base import FilamentPDE, make_grid, straight_state
-from .model import BundlingPDE
+from .full import BundlingPDE
 from .ring import RingPDE
 from .scene import Scene
 
@@ -38,11 +38,11 @@ def make_pde(scene: Scene, *, reduce: bool | None = None, protocol=None) -> Fila
     """The PDE for `scene`: the reduced ring equation when it applies.
 
     Args:
-        scene (:class:`~bundling_pde.scene.Scene`): the scene
+        scene (:class:`~bundling_pde.model.scene.Scene`): the scene
         reduce (bool or None): `None` reduces whenever the scene is a symmetric ring;
             `True` insists (error if it is not); `False` always solves in full
         protocol (optional): Bundling numbers over time (see
-            :class:`~bundling_pde.base.FilamentPDE`); a protocol that gives the
+            :class:`~bundling_pde.model.base.FilamentPDE`); a protocol that gives the
             filaments different values is solved in full
     """
     if not isinstance(scene, Scene):

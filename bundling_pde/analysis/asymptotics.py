@@ -40,8 +40,8 @@ from numpy.typing import ArrayLike
 from scipy.integrate import solve_ivp
 from scipy.optimize import minimize_scalar
 
-from .interactions import bending_coefficient
-from .scene import DEFAULT_EPS_A, DEFAULT_EPS_H
+from ..model.interactions import bending_coefficient
+from ..model.scene import DEFAULT_EPS_A, DEFAULT_EPS_H
 
 __all__ = [
     "EPS_A_DEFAULT",

@@ -11,7 +11,7 @@ changes sign when :math:`\epsilon_h d < \epsilon_a`, i.e. when two filaments com
 closer than one filament radius :math:`\epsilon_a/\epsilon_h`. There the equation is
 backward-parabolic (ill-posed): the run is stopped, not regularised. Three checks run
 after every accepted step (py-pde's post-step hook, also called by our
-:class:`~bundling_pde.solver.RosenbrockSolver`):
+:class:`~bundling_pde.numerics.rosenbrock.RosenbrockSolver`):
 
 * finiteness: a NaN or Inf anywhere in the state (:class:`NonFiniteStateError`);
 * contact: a pair closer than one radius at some arclength (:class:`ContactError`),

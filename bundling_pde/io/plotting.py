@@ -43,7 +43,7 @@ def validity_note(validity: dict | None) -> str:
 
     Args:
         validity (dict): the ``validity`` entry of a run summary
-            (:func:`~bundling_pde.diagnostics.validity`)
+            (:func:`~bundling_pde.analysis.diagnostics.validity`)
     """
     if not validity or validity["within"]:
         return ""
@@ -133,7 +133,7 @@ def plot_scene(scene, ax=None, *, title: str | None = None):
     L = h0/eps_h and radius a = (eps_a/eps_h) h0.
 
     Args:
-        scene (:class:`~bundling_pde.scene.Scene`): the scene
+        scene (:class:`~bundling_pde.model.scene.Scene`): the scene
         ax: a 2D matplotlib axis (created if omitted)
         title (str): axis title (default: N and eps_a, eps_h)
     """
@@ -250,7 +250,7 @@ def show_scene(scene_file, out_png) -> Path:
     Returns:
         :class:`~pathlib.Path`: the picture written
     """
-    from .scene import Scene
+    from ..model.scene import Scene
 
     scene = Scene.from_file(scene_file)
     fig, (side, top) = plt.subplots(

@@ -1,7 +1,7 @@
 r"""py-pde trackers for bundling runs: bending energy, distance, winding, steady state.
 
-Each tracker takes the PDE (a :class:`~bundling_pde.model.BundlingPDE` or
-:class:`~bundling_pde.ring.RingPDE`) so it can read the positions of every
+Each tracker takes the PDE (a :class:`~bundling_pde.model.full.BundlingPDE` or
+:class:`~bundling_pde.model.ring.RingPDE`) so it can read the positions of every
 filament, also when a symmetric scene is solved as one filament. Intervals are in
 simulation time by default, so runs are reproducible.
 
@@ -20,9 +20,9 @@ import numpy as np
 from pde.trackers import DataTracker
 from pde.trackers.base import FinishedSimulation, TrackerBase
 
-from .diagnostics import min_distance, winding_angle
-from .interactions import pair_indices
-from .operators import residual_target
+from ..analysis.diagnostics import min_distance, winding_angle
+from ..model.interactions import pair_indices
+from ..numerics.newton import residual_target
 
 
 class BendingEnergyTracker(DataTracker):

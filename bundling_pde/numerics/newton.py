@@ -14,6 +14,8 @@ the residual decreases (a simple backtracking line search).
    :nosignatures:
 
    newton_solve
+   residual_target
+   round_off_floor
    newton_steady_state
    SteadyStateNotFound
 """
@@ -27,9 +29,20 @@ import numpy as np
 from scipy import sparse
 from scipy.sparse.linalg import spsolve
 
-from .operators import residual_target
-
 _logger = logging.getLogger(__name__)
+
+
+def round_off_floor(n: int, scale: float = 1.0) -> float:
+    r"""Round-off floor of a fourth-order difference operator on `n` points,
+    :math:`16\,\epsilon_{\rm mach}\,n^4\,\max(1, |\mathbf{r}|)`, for positions of
+    size `scale`: no residual of the right-hand side can be trusted below it."""
+    return 16 * np.finfo(float).eps * n**4 * max(1.0, float(scale))
+
+
+def residual_target(tol: float, n: int, scale: float = 1.0) -> float:
+    """A residual tolerance `tol` raised to four times :func:`round_off_floor`, so
+    that steady-state tests and Newton stopping rules stay above round-off."""
+    return max(float(tol), 4 * round_off_floor(n, scale))
 
 
 class SteadyStateNotFound(RuntimeError):
@@ -122,10 +135,10 @@ def newton_steady_state(
     r"""Solve ``eq``'s steady equation starting from `state` (not modified).
 
     Args:
-        eq (:class:`~bundling_pde.base.FilamentPDE`): the PDE
+        eq (:class:`~bundling_pde.model.base.FilamentPDE`): the PDE
         state: the starting state
         tol (float): largest residual max |f| accepted; raised to four times the
-            round-off floor of the grid (:func:`~bundling_pde.operators.residual_target`)
+            round-off floor of the grid (:func:`residual_target`)
         xtol (float): converged once the Newton update is below `xtol` times the
             size of the state
         max_iter (int): Newton iterations before giving up

@@ -45,8 +45,8 @@ from __future__ import annotations
 
 import numpy as np
 
-from .interactions import pair_indices
-from .operators import clamped_free_operators
+from ..model.interactions import pair_indices
+from ..model.operators import clamped_free_operators
 
 REGIMES = ("bent", "crossing", "bundled")
 """tuple: the regimes in the order of increasing Bu"""
@@ -81,7 +81,7 @@ def winding_angle(positions: np.ndarray, i: int = 0, j: int = 1) -> float:
 
 def windings(positions: np.ndarray) -> list[float]:
     """:func:`winding_angle` (radians) of every pair i < j, in the order of
-    :func:`~bundling_pde.interactions.pair_indices`."""
+    :func:`~bundling_pde.model.interactions.pair_indices`."""
     return [
         winding_angle(positions, int(i), int(j))
         for i, j in zip(*pair_indices(len(positions)), strict=True)

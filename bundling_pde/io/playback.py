@@ -1,6 +1,6 @@
 r"""Playback of stored runs: 3D snapshots, E_b(t), a distance kymograph and a movie.
 
-Works on any HDF5 file written through :func:`~bundling_pde.storage.run_storage`,
+Works on any HDF5 file written through :func:`~bundling_pde.io.storage.run_storage`,
 i.e. by ``bundling-pde run --out FILE.h5`` or by ``solve_scene(storage_path=...)`` in a
 script. The kymograph shows the in-plane distance between filaments,
 
@@ -34,7 +34,7 @@ from typing import Any
 
 import numpy as np
 
-from .diagnostics import classify_regime, min_distance, pair_distances
+from ..analysis.diagnostics import classify_regime, min_distance, pair_distances
 from .html_view import plot_run_3d, write_html  # noqa: F401  (interactive 3D view)
 from .plotting import (
     COLORS,
@@ -73,7 +73,7 @@ def kymograph_data(
     """Distance d(s, t) between filaments at every stored time.
 
     Args:
-        stored (:class:`~bundling_pde.storage.StoredRun`): the run
+        stored (:class:`~bundling_pde.io.storage.StoredRun`): the run
         pair (tuple): the filaments (i, j), 0-based; `None` takes the smallest
             distance over all pairs at each s
 
@@ -107,7 +107,7 @@ def plot_kymograph(
     """Draw d(s, t) as a colour map (log scale) over time and arclength.
 
     Args:
-        stored (:class:`~bundling_pde.storage.StoredRun`): the run
+        stored (:class:`~bundling_pde.io.storage.StoredRun`): the run
         ax: a matplotlib axis (created if omitted)
         pair (tuple): see :func:`kymograph_data`
         log_time (bool): logarithmic time axis (leaves out t = 0); `None` chooses
@@ -183,7 +183,7 @@ def plot_snapshots(stored: StoredRun, fig=None, *, times=None):
     """3D shapes at a few stored times (default: four, log-spaced up to the end).
 
     Args:
-        stored (:class:`~bundling_pde.storage.StoredRun`): the run
+        stored (:class:`~bundling_pde.io.storage.StoredRun`): the run
         fig: a matplotlib figure (created if omitted)
         times: the times to show (the nearest stored ones are drawn)
 
@@ -255,7 +255,7 @@ def write_movie(
     GIF at `path` with the suffix ``.gif``.
 
     Args:
-        stored: a :class:`~bundling_pde.storage.StoredRun` or its file
+        stored: a :class:`~bundling_pde.io.storage.StoredRun` or its file
         path: the movie file (``.mp4``)
         fps (int): frames per second
         max_frames (int): largest number of frames
@@ -374,7 +374,7 @@ def play(
 
     Args:
         run_file: HDF5 file written by ``bundling-pde run`` or ``solve_scene`` (or
-            a :class:`~bundling_pde.storage.StoredRun`)
+            a :class:`~bundling_pde.io.storage.StoredRun`)
         out_dir: folder for the pictures (default :func:`default_out_dir`)
         movie (bool): also write the movie
         times: times of the 3D snapshots (default four, log-spaced)

@@ -47,19 +47,6 @@ def cell_centres(n: int) -> np.ndarray:
     return (np.arange(n) + 0.5) / n
 
 
-def round_off_floor(n: int, scale: float = 1.0) -> float:
-    r"""Round-off floor of the fourth difference on `n` points,
-    :math:`16\,\epsilon_{\rm mach}\,n^4\,\max(1, |\mathbf{r}|)`, for positions of
-    size `scale`: no residual of the right-hand side can be trusted below it."""
-    return 16 * np.finfo(float).eps * n**4 * max(1.0, float(scale))
-
-
-def residual_target(tol: float, n: int, scale: float = 1.0) -> float:
-    """A residual tolerance `tol` raised to four times :func:`round_off_floor`, so
-    that steady-state tests and Newton stopping rules stay above round-off."""
-    return max(float(tol), 4 * round_off_floor(n, scale))
-
-
 def _ghost_weights(n: int, side: str, npts: int) -> tuple[np.ndarray, np.ndarray]:
     """Weights expressing the two ghost values of one end by nearby unknowns.
 

@@ -11,7 +11,7 @@ through :class:`FilamentPDE`:
 * :meth:`FilamentPDE.filament_positions` (every filament, also those a reduced PDE
   does not store) and :meth:`FilamentPDE.bending_energy`;
 * the guard rails (:meth:`FilamentPDE.make_post_step_hook`,
-  :meth:`FilamentPDE.describe_instability`, see :mod:`bundling_pde.guards`);
+  :meth:`FilamentPDE.describe_instability`, see :mod:`bundling_pde.model.guards`);
 * :meth:`FilamentPDE.bundling_numbers`, the Bundling number of every filament at
   time t.
 
@@ -62,7 +62,7 @@ def straight_state(
     r"""The straight start :math:`\mathbf{r}(s, 0) = \mathbf{r}_0` of the filaments.
 
     Args:
-        scene (:class:`~bundling_pde.scene.Scene`): the scene
+        scene (:class:`~bundling_pde.model.scene.Scene`): the scene
         grid (:class:`~pde.grids.CartesianGrid` or int): the grid, or its number of
             points on [0, 1]
         num_filaments (int, optional): only the first filaments (a reduced PDE
@@ -102,11 +102,11 @@ class FilamentPDE(PDEBase):
     sets :attr:`stored_filaments` and :meth:`_guard_positions`.
 
     Args:
-        scene (:class:`~bundling_pde.scene.Scene`): filaments and parameters
+        scene (:class:`~bundling_pde.model.scene.Scene`): filaments and parameters
         protocol (optional): Bundling numbers over time, an object with arrays
             ``times`` (increasing, the first 0) and ``values`` (one row per time, one
             column per filament), e.g. a
-            :class:`~bundling_pde.protocols.RotationProtocol`; default the scene's
+            :class:`~bundling_pde.model.protocols.RotationProtocol`; default the scene's
             constant numbers
     """
 
@@ -241,20 +241,20 @@ class FilamentPDE(PDEBase):
 
         return jac
 
-    # -- guard rails (see :mod:`bundling_pde.guards`) ---------------------------------
+    # -- guard rails (see :mod:`bundling_pde.model.guards`) ---------------------------------
     def _guard_positions(self, state_data: np.ndarray) -> np.ndarray:
         """Positions (M, 2, n) the guards check: by default every stored filament."""
         return np.asarray(state_data).reshape(self.num_stored, 2, -1)
 
     def make_post_step_hook(self, state: FieldCollection, backend="numpy"):
-        """py-pde's post-step hook: the guard rails of :mod:`bundling_pde.guards`.
+        """py-pde's post-step hook: the guard rails of :mod:`bundling_pde.model.guards`.
 
-        The hook raises :class:`~bundling_pde.guards.IllPosedError` (a
+        The hook raises :class:`~bundling_pde.model.guards.IllPosedError` (a
         :class:`RuntimeError`) when the state holds NaN/Inf, when two filaments are
         closer than one radius (the bending coefficient is negative), or when they
         passed through each other since the last step. It is plain numpy: on the
         numba backend (which would compile it) it is not offered, so py-pde runs
-        without guards there; :class:`~bundling_pde.solver.RosenbrockSolver` on the
+        without guards there; :class:`~bundling_pde.numerics.rosenbrock.RosenbrockSolver` on the
         numpy backend, and py-pde's explicit and implicit solvers on the numpy
         backend, call it after every accepted step. SciPy's solvers do not call it.
 
@@ -282,7 +282,7 @@ class FilamentPDE(PDEBase):
 
     def describe_instability(self, state_data: np.ndarray, t: float) -> str:
         """One line on where the state went wrong (non-finite entries, closest pair);
-        used by :class:`~bundling_pde.solver.RosenbrockSolver` on step collapse."""
+        used by :class:`~bundling_pde.numerics.rosenbrock.RosenbrockSolver` on step collapse."""
         return guards.describe_positions(
             self._guard_positions(state_data),
             t,

@@ -41,8 +41,8 @@ import numpy as np
 from pde import FileStorage
 from pde.trackers.base import TrackerBase
 
-from .factory import make_pde
-from .scene import Scene
+from ..model.factory import make_pde
+from ..model.scene import Scene
 
 FORMAT = "bundling_pde.run/1"
 """str: identifies files written by :class:`RunWriter` and :func:`run_storage`"""
@@ -173,7 +173,7 @@ class RunWriter:
 
     Args:
         path: the run file to write
-        scene (:class:`~bundling_pde.scene.Scene`): the scene being solved
+        scene (:class:`~bundling_pde.model.scene.Scene`): the scene being solved
         reduced (bool): whether the state is the reduced ring (filament 1 only)
         overwrite (bool): replace an existing `path` (otherwise FileExistsError)
         protect: files that must never be replaced (e.g. the scene file), even
@@ -320,11 +320,11 @@ def run_storage(path: str | Path, scene: Scene, *, reduced: bool) -> FileStorage
     """A plain py-pde FileStorage at `path` that records `scene` alongside the states.
 
     Writes in place (no temporary file, no lock); :class:`RunWriter` is the safe way
-    and what :func:`~bundling_pde.run.solve_scene` uses.
+    and what :func:`~bundling_pde.io.run.solve_scene` uses.
 
     Args:
         path: the HDF5 file to write (truncated on first write)
-        scene (:class:`~bundling_pde.scene.Scene`): the scene being solved
+        scene (:class:`~bundling_pde.model.scene.Scene`): the scene being solved
         reduced (bool): whether the state is the reduced ring (filament 1 only)
     """
     path = Path(path)
@@ -338,7 +338,7 @@ class StoredRun:
     """A stored run: its scene, the PDE, times and every filament's positions.
 
     Attributes:
-        scene (:class:`~bundling_pde.scene.Scene`): the scene of the run
+        scene (:class:`~bundling_pde.model.scene.Scene`): the scene of the run
         eq: the PDE that was solved (full or reduced)
         times (:class:`numpy.ndarray`): the stored times
         positions (:class:`numpy.ndarray`): shape (times, N, 2, n)
@@ -358,7 +358,7 @@ class StoredRun:
     @property
     def bending_energy(self) -> np.ndarray:
         """:class:`numpy.ndarray`: bending energy, shape (times, N)"""
-        from .base import bending_energy
+        from ..model.base import bending_energy
 
         return np.array([bending_energy(p, self.scene.bases) for p in self.positions])
 

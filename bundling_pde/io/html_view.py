@@ -17,7 +17,7 @@ drawn dashed and named so. The scene's parameters are in the title.
 A page holds at most `max_frames` states and at most :data:`MAX_FRAME_POINTS`
 positions (frames times filaments times grid points); a longer run is decimated in
 time, its frames spread evenly in the accumulated change of shape (like the movie,
-:func:`bundling_pde.playback.write_movie`) so fast early motion is not skipped, and
+:func:`bundling_pde.io.playback.write_movie`) so fast early motion is not skipped, and
 the page says how many of the stored states it shows.
 
 The page embeds plotly.js (``include_plotlyjs=True``) and fetches nothing from a
@@ -48,7 +48,7 @@ from pathlib import Path
 import numpy as np
 import plotly.graph_objects as go
 
-from .scene import Scene
+from ..model.scene import Scene
 from .storage import StoredRun
 
 MAX_FRAMES = 240
@@ -65,7 +65,7 @@ _logger = logging.getLogger(__name__)
 
 
 def _colors() -> list[str]:
-    """The filament colours of :mod:`bundling_pde.plotting` (matplotlib's colour
+    """The filament colours of :mod:`bundling_pde.io.plotting` (matplotlib's colour
     cycle), as hex strings; matplotlib's backend is left alone (for notebooks)."""
     import matplotlib
     from matplotlib.colors import to_hex
@@ -85,13 +85,13 @@ class _Trajectory:
 
     @property
     def bending_energy(self) -> np.ndarray:
-        from .model import bending_energy
+        from ..model.full import bending_energy
 
         return np.array([bending_energy(p, self.scene.bases) for p in self.positions])
 
 
 def _trajectory(run) -> _Trajectory:
-    """A path, a :class:`~bundling_pde.storage.StoredRun` or (scene, times, positions)."""
+    """A path, a :class:`~bundling_pde.io.storage.StoredRun` or (scene, times, positions)."""
     if isinstance(run, tuple):
         if len(run) != 3 or not isinstance(run[0], Scene):
             raise TypeError(
@@ -174,7 +174,7 @@ def plot_run_3d(
 
     Args:
         run: a run file written by ``bundling-pde run`` or ``solve_scene``, a
-            :class:`~bundling_pde.storage.StoredRun`, or a tuple ``(scene, times,
+            :class:`~bundling_pde.io.storage.StoredRun`, or a tuple ``(scene, times,
             positions)`` with positions of shape (times, N, 2, n) in units of h0
         max_frames (int): largest number of states shown (see
             :func:`html_frame_count` for the rule)
@@ -573,7 +573,7 @@ def add_views(
     vtk: str | Path | None = None,
 ) -> dict:
     """Add the 3D page and the ParaView files to the result of
-    :func:`~bundling_pde.playback.play` (``bundling-pde play --html --vtk``).
+    :func:`~bundling_pde.io.playback.play` (``bundling-pde play --html --vtk``).
 
     `html` and `vtk` are `None` (not asked for), ``""`` (the default places
     ``view.html`` and ``vtk/`` in the play folder ``result["out"]``) or a path.

@@ -3,7 +3,7 @@ r"""A stored run as a ParaView time series: one ``.vtp`` polyline file per state
 Each stored state becomes a VTK XML PolyData file (``.vtp``, written by VTK through
 `pyvista <https://docs.pyvista.org>`_) holding every filament as one polyline of
 points :math:`(\epsilon_h x, \epsilon_h y, s)` in units of the filament length
-:math:`L`, as in :mod:`bundling_pde.html_view`. Point data:
+:math:`L`, as in :mod:`bundling_pde.io.html_view`. Point data:
 
 - ``arclength``: :math:`s` in units of :math:`L`;
 - ``curvature``: the small-slope curvature :math:`\kappa = \epsilon_h
@@ -38,8 +38,8 @@ from pathlib import Path
 
 import numpy as np
 
-from .operators import clamped_free_operators
-from .scene import Scene
+from ..model.operators import clamped_free_operators
+from ..model.scene import Scene
 
 
 def _pyvista():
@@ -56,7 +56,7 @@ def filament_polydata(scene: Scene, positions: np.ndarray, time: float = 0.0):
     """Every filament of one state as a polyline of a :class:`pyvista.PolyData`.
 
     Args:
-        scene (:class:`~bundling_pde.scene.Scene`): the scene (bases, Bu, eps_h)
+        scene (:class:`~bundling_pde.model.scene.Scene`): the scene (bases, Bu, eps_h)
         positions (:class:`numpy.ndarray`): shape (N, 2, n) in units of h0
         time (float): stored as the field data ``time``
 
@@ -119,7 +119,7 @@ def write_vtk(run, out_dir: str | Path, *, name: str | None = None) -> Path:
 
     Args:
         run: a run file written by ``bundling-pde run`` or ``solve_scene``, a
-            :class:`~bundling_pde.storage.StoredRun`, or a tuple ``(scene, times,
+            :class:`~bundling_pde.io.storage.StoredRun`, or a tuple ``(scene, times,
             positions)`` with positions of shape (times, N, 2, n) in units of h0
         out_dir: folder for the files (created)
         name (str): stem of the file names (default: the run file's stem, or

@@ -12,7 +12,7 @@ scheduler address is given (optional extra ``pip install -e .[dask]``).
 :func:`critical_bundling_number` bisects, by time stepping from a steady state below
 the transition, for the smallest Bu at which the state leaves its regime; for the
 weakly bent branch of the symmetric pair this is the fold found by
-:mod:`bundling_pde.continuation`.
+:mod:`bundling_pde.analysis.continuation`.
 
 The hysteresis loops this gives, the bisection bracket and their wall times are in
 the README (section "Hysteresis"), with the commands that measure them
@@ -43,11 +43,11 @@ from typing import Any
 
 import numpy as np
 
-from .diagnostics import classify_regime, min_distance
-from .factory import DEFAULT_GRID_POINTS, make_pde
+from ..analysis.diagnostics import classify_regime, min_distance
+from ..model.factory import DEFAULT_GRID_POINTS, make_pde
+from ..model.scene import Scene
+from ..numerics.rosenbrock import SolverInstability
 from .run import steady_state
-from .scene import Scene
-from .solver import SolverInstability
 
 _logger = logging.getLogger(__name__)
 
@@ -125,7 +125,7 @@ class Sweep:
         .. math::
             |\Delta \ln E_b| > 2 |\Delta \ln \mathrm{Bu}| + \ln(\text{jump_factor}).
 
-        (The regime labels of :func:`~bundling_pde.diagnostics.classify_regime` are
+        (The regime labels of :func:`~bundling_pde.analysis.diagnostics.classify_regime` are
         not used: a bundle relaxing at lower Bu winds less than 3 pi before it snaps
         back to crossing.)
         """
@@ -175,8 +175,8 @@ def sweep(
     """Steady states along `bu_values`, each run started from the previous one.
 
     Args:
-        scene (:class:`~bundling_pde.scene.Scene`): the scene; every filament gets
-            the Bu of the sweep (:meth:`~bundling_pde.scene.Scene.with_bundling_number`)
+        scene (:class:`~bundling_pde.model.scene.Scene`): the scene; every filament gets
+            the Bu of the sweep (:meth:`~bundling_pde.model.scene.Scene.with_bundling_number`)
         bu_values: the Bundling numbers, in the order to run them
         grid_points (int): number of points along the arclength
         state: state data to start the first run from (default: straight)
@@ -297,7 +297,7 @@ def hysteresis(
     with a high value and decreasing").
 
     Args:
-        scene (:class:`~bundling_pde.scene.Scene`): the scene
+        scene (:class:`~bundling_pde.model.scene.Scene`): the scene
         bu_values: increasing Bundling numbers (default 61 values, 0.5 to 60, denser
             below 3)
         max_workers, scheduler: see :func:`run_sweeps`
@@ -347,7 +347,7 @@ def critical_bundling_number(
     can usefully be for a given `t_max`).
 
     Args:
-        scene (:class:`~bundling_pde.scene.Scene`): the scene
+        scene (:class:`~bundling_pde.model.scene.Scene`): the scene
         bu_low, bu_high (float): a bracket, the regime must change in between
         grid_points (int): number of points along the arclength
         bu_tol (float): width of the final bracket

@@ -1,6 +1,6 @@
 """From a scene to a solved run: pick the PDE the scene needs, solve, summarise.
 
-The PDE comes from :func:`~bundling_pde.factory.make_pde` (re-exported here), which
+The PDE comes from :func:`~bundling_pde.model.factory.make_pde` (re-exported here), which
 leaves out what a scene does not need.
 
 .. autosummary::
@@ -26,12 +26,12 @@ from typing import Any
 
 import numpy as np
 
-from . import solver as _solver  # noqa: F401  (registers solver="rosenbrock")
-from .diagnostics import describe_state, validity
-from .factory import DEFAULT_GRID_POINTS, make_grid, make_pde
-from .interrupt import StepMonitor, StopTracker
-from .ring import RingPDE
-from .scene import Scene
+from ..analysis.diagnostics import describe_state, validity
+from ..model.factory import DEFAULT_GRID_POINTS, make_grid, make_pde
+from ..model.ring import RingPDE
+from ..model.scene import Scene
+from ..numerics import rosenbrock as _solver  # noqa: F401  (registers solver="rosenbrock")
+from ..numerics.interrupt import StepMonitor, StopTracker
 from .storage import RunWriter
 from .trackers import BendingEnergyTracker, DistanceTracker, SteadyStateTracker
 
@@ -204,12 +204,12 @@ def solve_scene(
 
     A run can end early on request, cleanly at its next step: after `max_wall`
     seconds, or when `monitor` is asked to stop (e.g. by SIGINT / SIGTERM inside
-    :meth:`~bundling_pde.interrupt.StepMonitor.catch_signals`). It then returns
+    :meth:`~bundling_pde.numerics.interrupt.StepMonitor.catch_signals`). It then returns
     normally with ``run.stop_reason`` set and ``run.t`` the time reached, and its
     run file holds the states reached (status ``"interrupted"``).
 
     Args:
-        scene (:class:`~bundling_pde.scene.Scene`): the scene
+        scene (:class:`~bundling_pde.model.scene.Scene`): the scene
         t_end (float): final time (units of the bending time T_b)
         grid_points (int): number of points along the arclength, in
             [MIN_GRID_POINTS, MAX_GRID_POINTS]
@@ -220,15 +220,15 @@ def solve_scene(
         interval (float): simulation-time interval of the trackers and storage
         steady_tol (float or None): stop once max |dr/dt| falls below this
         storage_path: write the trajectory to this HDF5 file (safely, see
-            :class:`~bundling_pde.storage.RunWriter`)
+            :class:`~bundling_pde.io.storage.RunWriter`)
         overwrite (bool): replace an existing `storage_path` (else FileExistsError)
         protect: files `storage_path` must never replace (e.g. the scene file)
         progress (bool): show a progress bar (moved at every step with our solver)
         trackers (list): further py-pde trackers
         eq: solve this PDE instead of ``make_pde(scene)`` (e.g. a
-            :class:`~bundling_pde.protocols.ProtocolPDE`)
+            :class:`~bundling_pde.model.protocols.ProtocolPDE`)
         max_wall (float or None): wall-clock budget in seconds
-        monitor (:class:`~bundling_pde.interrupt.StepMonitor` or None): watches
+        monitor (:class:`~bundling_pde.numerics.interrupt.StepMonitor` or None): watches
             the steps (stop requests, progress); made from `max_wall` if omitted
         **solver_kwargs: passed to the solver (e.g. ``rtol``, ``atol``, ``dt``)
 
@@ -366,7 +366,7 @@ def steady_state(
     """The steady state reached by time stepping from the straight start.
 
     Args:
-        scene (:class:`~bundling_pde.scene.Scene`): the scene
+        scene (:class:`~bundling_pde.model.scene.Scene`): the scene
         grid_points (int): number of points along the arclength
         t_max (float): give up (the run's `steady.reached` stays False) after this
         tol (float): residual max |dr/dt| of a steady state
@@ -380,8 +380,8 @@ def steady_state(
 
 def summarize(eq, state) -> dict[str, Any]:
     """JSON-ready summary of a state: the keys of
-    :func:`~bundling_pde.diagnostics.describe_state`, ``residual`` (max |dr/dt|) and
-    ``validity`` (:func:`~bundling_pde.diagnostics.validity`), ``hydrodynamics_model`` and
+    :func:`~bundling_pde.analysis.diagnostics.describe_state`, ``residual`` (max |dr/dt|) and
+    ``validity`` (:func:`~bundling_pde.analysis.diagnostics.validity`), ``hydrodynamics_model`` and
     ``local_model_error`` (:func:`local_model_error`).
     """
     pos = eq.filament_positions(state)
@@ -402,7 +402,7 @@ def local_model_error(scene: Scene, positions: np.ndarray) -> dict[str, Any] | N
     """An estimate of the error of the paper's local model at `positions` (N, 2, n).
 
     For a scene of the local model with two or more filaments: one evaluation of the
-    nonlocal model (:meth:`~bundling_pde.nonlocal_model.NonlocalPDE.local_model_error`),
+    nonlocal model (:meth:`~bundling_pde.model.nonlocal_model.NonlocalPDE.local_model_error`),
     ``rate_difference`` relative to the local hydrodynamic terms, and, up to
     :data:`NEWTON_ESTIMATE_LIMIT` unknowns, one Newton step of the nonlocal model
     (``state_shift``, ``tip_shift``: the first-order change of a steady state).
@@ -410,7 +410,7 @@ def local_model_error(scene: Scene, positions: np.ndarray) -> dict[str, Any] | N
     """
     if scene.hydrodynamics_model != "local" or scene.num_filaments < 2:
         return None
-    from .nonlocal_model import NonlocalPDE
+    from ..model.nonlocal_model import NonlocalPDE
 
     eq = NonlocalPDE(replace(scene, hydrodynamics_model="nonlocal"))
     data = np.asarray(positions, dtype=float).reshape(2 * scene.num_filaments, -1)
