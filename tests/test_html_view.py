@@ -275,6 +275,7 @@ def near(img: np.ndarray, color: np.ndarray, tol: float = 60) -> np.ndarray:
 
 
 @needs_chromium
+@pytest.mark.slow
 def test_page_in_chromium(pair_run, tmp_path):
     """Offline, the page draws both filaments in WebGL; the slider (frame in the
     address) moves the picture from the straight start to the crossing."""

@@ -46,6 +46,7 @@ def winding_record(eq, scene, t_end, pairs, n=48, state=None):
     return np.c_[tracker.times, tracker.windings]
 
 
+@pytest.mark.slow
 def test_run_and_tumble_bundles_and_unbundles_repeatedly():
     """Each run bundles (winding >= 3 pi), each tumble unbundles (< 3 pi)."""
     scene = Scene.two_filaments(50.0)
@@ -59,6 +60,7 @@ def test_run_and_tumble_bundles_and_unbundles_repeatedly():
         assert (w >= 3) == bundled, (t_end_of_phase, w)
 
 
+@pytest.mark.slow
 def test_unbundling_is_faster_than_bundling():
     """N = 2 at Bu = 50: reversing one motor unwraps the bundle far faster than
     the pair bundled from straight (paper Sec. unbundling)."""
