@@ -41,6 +41,7 @@ from pde import CartesianGrid, FieldCollection, PDEBase, ScalarField
 from scipy import sparse
 
 from . import guards
+from . import interactions as ia
 from .operators import clamped_free_operators
 from .scene import Scene
 
@@ -139,6 +140,13 @@ class FilamentPDE(PDEBase):
                     f"protocol drives {values.shape[-1]} filaments at {len(times)} "
                     f"times, the scene has {scene.num_filaments} filaments"
                 )
+        rep = scene.repulsion
+        self._rep_q = rep.q if rep is not None else 4.0
+        self._rep_amp = (  # the pair repulsion factor's amplitude k q c^q
+            ia.repulsion_amplitude(scene.eps_a, scene.eps_h, rep.q, rep.strength)
+            if scene.repulsion_active
+            else 0.0
+        )
         self._bu_times = np.ascontiguousarray(times)
         self._bu_values = np.ascontiguousarray(values)
         self.explicit_time_dependence = len(times) > 1

@@ -64,13 +64,6 @@ class BundlingPDE(FilamentPDE):
 
     def __init__(self, scene: Scene, *, protocol=None):
         super().__init__(scene, protocol=protocol)
-        rep = scene.repulsion
-        self._rep_q = rep.q if rep is not None else 4.0
-        self._rep_amp = (
-            ia.repulsion_amplitude(scene.eps_a, scene.eps_h, rep.q, rep.strength)
-            if scene.repulsion_active
-            else 0.0
-        )
         nf = scene.num_filaments
         self._pairs = np.array(ia.pair_indices(nf), dtype=int).T.reshape(-1, 2)
         # scatter of pair terms onto filaments: rate[a] += X_k, rate[b] += Y_k

@@ -95,14 +95,7 @@ class RingPDE(FilamentPDE):
         self.num_filaments = num
         self.beta = beta_n(num)
         self._rotlet_factor = (num - 1) / 2  # rotlet coefficient per unit Bu
-        rep = scene.repulsion
-        self._rep_q = rep.q if rep is not None else 4.0
-        self._rep_amp = (
-            ia.repulsion_amplitude(scene.eps_a, scene.eps_h, rep.q, rep.strength)
-            * _repulsion_ring_sum(num, rep.q)
-            if scene.repulsion_active
-            else 0.0
-        )
+        self._rep_amp *= _repulsion_ring_sum(num, self._rep_q)  # summed over the ring
         self._base = np.ascontiguousarray(scene.bases[:1])
         theta = 2 * np.pi * np.arange(num) / num
         c, s = np.cos(theta), np.sin(theta)
