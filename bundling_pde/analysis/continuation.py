@@ -64,7 +64,6 @@ from scipy.sparse.linalg import eigs, spsolve
 
 from ..model.factory import DEFAULT_GRID_POINTS, make_pde
 from ..model.full import BundlingPDE, make_grid
-from ..model.ring import RingPDE
 from ..model.scene import Scene
 from ..numerics.newton import SteadyStateNotFound, newton_solve, residual_target
 from .diagnostics import describe_state, validity
@@ -122,7 +121,7 @@ class BundlingFamily:
         self.offset = offset
         scene1 = scene.with_bundling_number(offset + direction)
         self.eq1 = make_pde(scene1, reduce=reduce)
-        reduced = isinstance(self.eq1, RingPDE)
+        reduced = self.eq1.reduced
         self.eq0 = make_pde(scene.with_bundling_number(offset), reduce=reduced)
         self.reduced = reduced
         self.grid = make_grid(grid_points)

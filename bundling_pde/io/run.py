@@ -28,7 +28,6 @@ import numpy as np
 
 from ..analysis.diagnostics import describe_state, validity
 from ..model.factory import DEFAULT_GRID_POINTS, make_grid, make_pde
-from ..model.ring import RingPDE
 from ..model.scene import Scene
 from ..numerics import rosenbrock as _solver  # noqa: F401  (registers solver="rosenbrock")
 from ..numerics.interrupt import StepMonitor, StopTracker
@@ -252,7 +251,7 @@ def solve_scene(
         eq = make_pde(scene, reduce=reduce)
     if state is None:
         grid_points = check_grid_points(grid_points)
-        check_memory(scene, grid_points, reduced=isinstance(eq, RingPDE))
+        check_memory(scene, grid_points, reduced=eq.reduced)
         state = eq.get_initial_state(make_grid(grid_points))
     if monitor is None:
         monitor = StepMonitor(max_wall=max_wall)
@@ -282,7 +281,7 @@ def solve_scene(
         writer = RunWriter(
             storage_path,
             scene,
-            reduced=isinstance(eq, RingPDE),
+            reduced=eq.reduced,
             overwrite=overwrite,
             protect=protect,
         )

@@ -160,6 +160,12 @@ class FilamentPDE(PDEBase):
         return self.stored_filaments or self.scene.num_filaments
 
     @property
+    def reduced(self) -> bool:
+        """bool: whether the state holds fewer filaments than the scene (a symmetry
+        rebuilds the others)"""
+        return self.num_stored < self.scene.num_filaments
+
+    @property
     def labels(self) -> list[str]:
         """list of str: the labels of the state's fields"""
         return self.scene.labels[: 2 * self.num_stored]
