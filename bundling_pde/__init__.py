@@ -7,6 +7,7 @@ stokeslet hydrodynamic interactions and governed by the Bundling number Bu.
 
 from __future__ import annotations
 
+from . import cvode as _cvode  # noqa: F401  (registers solver="cvode")
 from . import solver as _solver  # noqa: F401  (registers solver="rosenbrock")
 from .model import BundlingPDE
 from .reduced import RingPDE

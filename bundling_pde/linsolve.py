@@ -71,8 +71,8 @@ class ShiftedFactorizer:
         inverse = np.empty_like(perm)
         inverse[perm] = np.arange(size)
         prow, pcol = inverse[rows], inverse[cols]
-        kl = int(max(0, (prow - pcol).max()))
-        ku = int(max(0, (pcol - prow).max()))
+        kl = int(np.max(prow - pcol, initial=0))
+        ku = int(np.max(pcol - prow, initial=0))
         self.banded = self.method == "banded" or kl + ku <= self.max_band
         if self.banded:
             self._perm, self._kl, self._ku = perm, kl, ku

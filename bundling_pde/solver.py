@@ -1,24 +1,36 @@
 r"""A linearly implicit, adaptive solver for stiff py-pde problems.
 
-The solver knows nothing about filaments: it asks the PDE for its right-hand side
-(through py-pde's backend, so the compiled rate is used when available) and for a
-sparse Jacobian ``pde.jacobian(state_data, t)``. Each step is a Rosenbrock-W method:
-by default the four-stage, third-order ROS34PW2 (:data:`ROS34PW2`), or the two-stage
-ROS2 of Verwer, Spee, Blom & Hundsdorfer (SIAM J. Sci. Comput. 20, 1999), L-stable
-and second order for any Jacobian approximation:
+The solver knows nothing about filaments: it asks the PDE for its right-hand side and
+for a sparse Jacobian ``pde.jacobian(state_data, t)``. Each step is a Rosenbrock-W
+method: by default the four-stage, third-order ROS34PW2 (:data:`ROS34PW2`), or the
+two-stage, second-order ROS2 (:data:`ROS2`). Both are W-methods: their order holds for
+any approximation :math:`W` of the Jacobian, and both are L-stable for :math:`W = J`.
+They are written in the transformed form of Hairer & Wanner (Solving ODEs II, IV.7),
+which needs no products with the Jacobian,
 
 .. math::
-    (I - \gamma \tau J)\,k_1 = f(y_n), \qquad
-    (I - \gamma \tau J)\,k_2 = f(y_n + \tau k_1) - 2 k_1, \qquad
-    y_{n+1} = y_n + \tfrac{3}{2}\tau k_1 + \tfrac{1}{2}\tau k_2,
+    (I - \gamma\tau W)\,U_i = \tau f\Big(y_n + \sum_{j<i} a_{ij} U_j\Big)
+        + \sum_{j<i} s_{ij} U_j, \qquad
+    y_{n+1} = y_n + \sum_i m_i U_i,
 
-with :math:`\gamma = 1 + 1/\sqrt{2}`. Either takes one LU factorisation of
-:math:`I - \gamma\tau J` per step, banded (LAPACK) or sparse (SuperLU), see
-:mod:`bundling_pde.linsolve`. The embedded solution (for ROS2 the linearly implicit
-Euler :math:`y_n + \tau k_1`, error estimate :math:`\tfrac{1}{2}\tau(k_1 + k_2)`)
-controls the step to ``atol + rtol |y|``. The integrator keeps its step size across
-py-pde's tracker intervals (it overrides ``make_stepper``), so a run at steady state
-takes few steps.
+and the embedded solution :math:`y_n + \sum_i \hat m_i U_i` controls the step to
+``atol + rtol |y|``.
+
+Because a W-method may use a Jacobian that is not exact, the solver keeps the Jacobian
+and the LU factorisation of :math:`I - \gamma\tau_\text{LU} W` across steps
+(:class:`_Integration`): a Jacobian is evaluated again after a rejected step or once it
+has served `jacobian_reuse` steps, and the LU is redone for a new Jacobian or when the
+step differs from the factorised one by more than 20 % (in between, the stale step
+size only rescales :math:`W`, which the W-method allows; a small growth of the step is
+not taken, so as to keep the factorisation). The factorisation is banded (LAPACK) or
+sparse (SuperLU), see :mod:`bundling_pde.linsolve`. The integrator keeps its step size
+and its factorisation across py-pde's tracker intervals (it overrides
+``make_stepper``), so a run at steady state takes few steps.
+
+On the numpy backend the right-hand side is the PDE's compiled rate when it offers one
+(``make_evolution_rate(state, "numba")``, a module-level kernel compiled once and
+cached on disk, called directly without py-pde's per-solve compilation), else its
+numpy ``rate_array``, else py-pde's rate.
 
 Registered with py-pde as ``solver="rosenbrock"``.
 
@@ -41,10 +53,7 @@ from scipy import sparse
 
 from .linsolve import ShiftedFactorizer
 
-GAMMA = 1 + 1 / math.sqrt(2)
-"""float: the ROS2 parameter, which makes the method L-stable"""
-
-ROS34PW2 = {
+ROS34PW2_COEFFICIENTS = {
     "gamma": 4.3586652150845900e-01,
     "a": [
         [],
@@ -71,13 +80,84 @@ ROS34PW2 = {
         2.1793326075422950e-01,
     ],
 }
-r"""dict: ROS34PW2 (Rang & Angermann, BIT 45, 2005): a Rosenbrock-W method of order
-three with an embedded method of order two, four stages, L-stable and stiffly
-accurate. Stage i solves :math:`(I - \gamma\tau J) k_i = \tau f(y + \sum_j a_{ij}
-k_j) + \tau J \sum_j g_{ij} k_j`; :math:`y_{n+1} = y_n + \sum_i b_i k_i`."""
+r"""dict: ROS34PW2 (Rang & Angermann, BIT 45, 2005) in its original form: stage i
+solves :math:`(I - \gamma\tau J) k_i = \tau f(y + \sum_j a_{ij} k_j) + \tau J \sum_j
+g_{ij} k_j`; :math:`y_{n+1} = y_n + \sum_i b_i k_i`. A W-method of order three with
+an embedded method of order two, four stages, L-stable and stiffly accurate."""
 
-SCHEMES = {"ros2": 2, "ros34pw2": 3}
-"""dict: available schemes and their orders"""
+
+class Tableau:
+    r"""A Rosenbrock-W method in the transformed form (see the module docstring).
+
+    Attributes:
+        gamma (float): the diagonal :math:`\gamma`
+        a (:class:`numpy.ndarray`): stage arguments :math:`a_{ij}` (strictly lower)
+        s (:class:`numpy.ndarray`): stage couplings :math:`s_{ij}` (strictly lower)
+        c (:class:`numpy.ndarray`): stage times, as fractions of the step
+        m (:class:`numpy.ndarray`): weights of the solution
+        e (:class:`numpy.ndarray`): weights of the error estimate
+            :math:`m - \hat m`
+        order (int): order of the solution (the embedded one has ``order - 1``)
+    """
+
+    def __init__(self, gamma, a, s, c, m, e, order):
+        self.gamma = float(gamma)
+        self.a, self.s = np.asarray(a, float), np.asarray(s, float)
+        self.c, self.m, self.e = (np.asarray(v, float) for v in (c, m, e))
+        self.order = order
+        self.stages = len(self.m)
+
+    @classmethod
+    def from_standard(cls, gamma, a, g, b, b_embedded, order) -> Tableau:
+        r"""Transform the form :math:`(I - \gamma\tau J) k_i = \tau f(y + \sum a_{ij}
+        k_j) + \tau J \sum g_{ij} k_j` with :math:`U = \Gamma k`, :math:`\Gamma =
+        \gamma I + (g_{ij})`: :math:`a \Gamma^{-1}`, :math:`s = \gamma(\gamma^{-1} I -
+        \Gamma^{-1})`, and weights :math:`\gamma\, b^T\Gamma^{-1}` for :math:`U/\gamma`."""
+        stages = len(b)
+        alpha, big_gamma = np.zeros((stages, stages)), gamma * np.eye(stages)
+        for i in range(stages):
+            alpha[i, : len(a[i])] = a[i]
+            big_gamma[i, : len(g[i])] = g[i]
+        inv = np.linalg.inv(big_gamma)
+        return cls(
+            gamma,
+            gamma * alpha @ inv,
+            gamma * (np.eye(stages) / gamma - inv),
+            alpha.sum(axis=1),
+            gamma * np.asarray(b) @ inv,
+            gamma * (np.asarray(b) - np.asarray(b_embedded)) @ inv,
+            order,
+        )
+
+
+ROS34PW2 = Tableau.from_standard(**ROS34PW2_COEFFICIENTS, order=3)
+"""Tableau: ROS34PW2 in the transformed form (the default scheme)"""
+
+ROS2 = Tableau(
+    gamma=1 + 1 / math.sqrt(2),
+    a=[[0, 0], [1, 0]],
+    s=[[0, 0], [-2, 0]],
+    c=[0, 1],
+    m=[1.5, 0.5],
+    e=[0.5, 0.5],
+    order=2,
+)
+r"""Tableau: ROS2 of Verwer, Spee, Blom & Hundsdorfer (SIAM J. Sci. Comput. 20, 1999):
+:math:`(I - \gamma\tau W) U_1 = \tau f(y_n)`, :math:`(I - \gamma\tau W) U_2 = \tau
+f(y_n + U_1) - 2 U_1`, :math:`y_{n+1} = y_n + \tfrac32 U_1 + \tfrac12 U_2`, with
+:math:`\gamma = 1 + 1/\sqrt2`; the embedded solution is the linearly implicit Euler
+:math:`y_n + U_1`. Second order for any :math:`W`, L-stable."""
+
+SCHEMES = {"ros2": ROS2, "ros34pw2": ROS34PW2}
+"""dict: available schemes"""
+
+REFACTOR_RATIO = 1.2
+"""float: a step more than this factor away from the factorised one is refactorised"""
+
+
+PROBATION = 20
+"""int: accepted steps with a fresh Jacobian at every step after a step with a kept
+Jacobian was rejected"""
 
 
 class SolverInstability(RuntimeError):
@@ -85,14 +165,16 @@ class SolverInstability(RuntimeError):
 
 
 class RosenbrockSolver(SolverBase):
-    """Adaptive Rosenbrock-W solver (ROS2) using the PDE's sparse Jacobian.
+    """Adaptive Rosenbrock-W solver (ROS34PW2 by default) with the PDE's Jacobian.
 
     The PDE must provide ``jacobian(state_data, t)`` returning a sparse matrix of the
-    flattened state. On the numpy backend a PDE may also offer ``rate_array(state_data,
-    t)``, its rate on raw arrays, which spares py-pde's wrapping of fields. A step whose stages are not finite is rejected and retried with a
-    smaller step; when the step falls below `dt_min` the run stops with
-    :class:`SolverInstability`, naming the time and, if the PDE offers
-    ``describe_instability``, where the state went wrong.
+    flattened state. On the numpy backend the solver calls the PDE's compiled rate
+    (``make_evolution_rate(state, "numba")``) directly when it has one and
+    `compiled_rate` is set, else its numpy ``rate_array(state_data, t)`` when it has
+    one (either spares py-pde's wrapping of fields). A step whose stages are not finite
+    is rejected and retried with a smaller step; when the step falls below `dt_min`
+    the run stops with :class:`SolverInstability`, naming the time and, if the PDE
+    offers ``describe_instability``, where the state went wrong.
     """
 
     name = "rosenbrock"
@@ -109,6 +191,8 @@ class RosenbrockSolver(SolverBase):
         adaptive: bool = True,
         scheme: str = "ros34pw2",
         linear_solver: str = "auto",
+        jacobian_reuse: int = 10,
+        compiled_rate: bool = True,
     ):
         r"""
         Args:
@@ -124,6 +208,10 @@ class RosenbrockSolver(SolverBase):
             linear_solver (str): factorisation of :math:`I - \gamma\tau J`:
                 ``"banded"``, ``"splu"`` or ``"auto"`` (banded when narrow; see
                 :mod:`bundling_pde.linsolve`)
+            jacobian_reuse (int): most accepted steps one Jacobian serves (1: a fresh
+                Jacobian and LU at every step, the classical Rosenbrock method)
+            compiled_rate (bool): on the numpy backend, use the PDE's compiled rate
+                kernel when it offers one
         """
         super().__init__(pde, backend=backend)
         for name, value in (("rtol", rtol), ("atol", atol)):
@@ -135,130 +223,63 @@ class RosenbrockSolver(SolverBase):
             raise TypeError(
                 "RosenbrockSolver needs a PDE with a method jacobian(state_data, t)"
             )
+        if scheme not in SCHEMES:
+            raise ValueError(f"scheme must be one of {sorted(SCHEMES)}, got {scheme!r}")
+        if not (isinstance(jacobian_reuse, int) and jacobian_reuse >= 1):
+            raise ValueError(
+                f"jacobian_reuse must be an integer >= 1, got {jacobian_reuse!r}"
+            )
+        ShiftedFactorizer(method=linear_solver)  # ValueError for an unknown method
         self.rtol = rtol
         self.atol = atol
         self.dt_min = dt_min
         self.dt_max = dt_max
         self.adaptive = adaptive
-        if scheme not in SCHEMES:
-            raise ValueError(f"scheme must be one of {sorted(SCHEMES)}, got {scheme!r}")
         self.scheme = scheme
-        self.order = SCHEMES[scheme]
-        ShiftedFactorizer(method=linear_solver)  # ValueError for an unknown method
+        self.tableau = SCHEMES[scheme]
+        self.order = self.tableau.order
         self.linear_solver = linear_solver
+        self.jacobian_reuse = jacobian_reuse
+        self.compiled_rate = compiled_rate
 
     def make_stepper(self, state, dt: float | None = None):
         """Create the stepping function ``stepper(state, t_start, t_end) -> t``."""
         self._select_backend(state)
-        shape = state.data.shape
-        rate_array = getattr(self.pde, "rate_array", None)
-        if self.backend.name == "numpy" and rate_array is not None:
-            rhs = rate_array  # the PDE's numpy rate on raw arrays: no field wrapping
-        else:
-            rhs = self.backend.make_pde_rhs(self.pde, state)
-        factorizer = ShiftedFactorizer(method=self.linear_solver)
-        info: dict[str, Any] = self.info
-        info.update(
+        if not self.adaptive and not dt:
+            raise ValueError("fixed steps (adaptive=False) need a time step dt")
+        self.info.update(
             dt=dt,
             steps=0,
             steps_rejected=0,
+            jacobian_evaluations=0,
             lu_factorizations=0,
-            dt_adaptive=True,
+            dt_adaptive=self.adaptive,
             stochastic=False,
             dt_statistics=OnlineStatistics(),
         )
-        post_step_hook = self._make_post_step_hook(state)
-        if not self.adaptive and not dt:
-            raise ValueError("fixed steps (adaptive=False) need a time step dt")
-        current = {"dt": float(dt) if dt else 1e-6}
+        integration = _Integration(
+            self, state, self._make_rate(state), self._make_post_step_hook(state), dt
+        )
+        return integration.advance
 
-        def rate(y: np.ndarray, t: float) -> np.ndarray:
-            return np.asarray(rhs(y.reshape(shape), t), dtype=float).reshape(-1)
-
-        def factorize(y: np.ndarray, t: float, tau: float, gamma: float):
-            jac = sparse.csc_matrix(self.pde.jacobian(y.reshape(shape), t))
-            info["lu_factorizations"] += 1
-            solve = factorizer(jac, gamma * tau)
-            info["linear_solver"] = "banded" if factorizer.banded else "splu"
-            return jac, solve
-
-        def error_norm(err, y, y_new):
-            scale = self.atol + self.rtol * np.maximum(np.abs(y), np.abs(y_new))
-            return float(np.sqrt(np.mean((err / scale) ** 2)))
-
-        def step_ros2(y: np.ndarray, t: float, tau: float):
-            _, solve = factorize(y, t, tau, GAMMA)
-            k1 = solve(rate(y, t))
-            k2 = solve(rate(y + tau * k1, t + tau) - 2 * k1)
-            y_new = y + tau * (1.5 * k1 + 0.5 * k2)
-            return y_new, error_norm(0.5 * tau * (k1 + k2), y, y_new)
-
-        def step_ros34pw2(y: np.ndarray, t: float, tau: float):
-            tab = ROS34PW2
-            jac, solve = factorize(y, t, tau, tab["gamma"])
-            ks: list[np.ndarray] = []
-            for a_row, g_row in zip(tab["a"], tab["g"], strict=True):
-                arg = y + sum((a * k for a, k in zip(a_row, ks, strict=False)), 0.0)
-                c = sum(a_row)
-                rhs = tau * rate(arg, t + c * tau)
-                if ks:
-                    rhs += tau * (
-                        jac @ sum(g * k for g, k in zip(g_row, ks, strict=True))
-                    )
-                ks.append(solve(rhs))
-            y_new = y + sum(b * k for b, k in zip(tab["b"], ks, strict=True))
-            err = sum(
-                (b - e) * k
-                for b, e, k in zip(tab["b"], tab["b_embedded"], ks, strict=True)
-            )
-            return y_new, error_norm(err, y, y_new)
-
-        step = step_ros2 if self.scheme == "ros2" else step_ros34pw2
-        exponent = -1.0 / self.order  # error estimate is O(tau^order)
-
-        def stepper(field, t_start: float, t_end: float) -> float:
-            y = np.array(field.data, dtype=float).reshape(-1)
-            t = t_start
-            post_data = info["post_step_data"]
-            while t < t_end - 1e-12 * max(1.0, abs(t_end)):
-                tau = min(current["dt"], t_end - t)
-                with np.errstate(over="ignore", invalid="ignore", divide="ignore"):
-                    y_new, err = step(y, t, tau)
-                if not (np.isfinite(err) and np.all(np.isfinite(y_new))):
-                    if not self.adaptive:  # fixed steps: never shrink silently
-                        field.data[:] = y.reshape(shape)
-                        raise SolverInstability(
-                            f"fixed step dt={tau:.3g} gave a non-finite state at "
-                            f"t={t:.6g}; use a smaller dt or adaptive steps"
-                        )
-                    err = math.inf
-                elif not self.adaptive:
-                    err = min(err, 1.0)  # fixed steps: accept every finite step
-                if err <= 1:
-                    t += tau
-                    y = y_new
-                    data, post_data = post_step_hook(y.reshape(shape), t, post_data)
-                    y = np.asarray(data, dtype=float).reshape(-1)
-                    info["steps"] += 1
-                    info["dt_statistics"].add(tau)
-                    factor = 5.0 if err == 0 else min(5.0, 0.9 * err**exponent)
-                    if self.adaptive and (tau == current["dt"] or factor < 1):
-                        current["dt"] = min(self.dt_max, tau * max(0.2, factor))
-                else:
-                    info["steps_rejected"] += 1
-                    factor = (
-                        0.2 if not np.isfinite(err) else max(0.2, 0.9 * err**exponent)
-                    )
-                    current["dt"] = tau * factor
-                    if current["dt"] < self.dt_min:
-                        field.data[:] = y.reshape(shape)
-                        raise SolverInstability(self._describe(y, t, tau, shape))
-            info["post_step_data"] = post_data
-            info["dt"] = current["dt"]
-            field.data[:] = y.reshape(shape)
-            return t
-
-        return stepper
+    def _make_rate(self, state):
+        """The right-hand side on raw arrays of the state's shape."""
+        pde = self.pde
+        if self.backend.name == "numpy":
+            # an instance attribute rate_array (e.g. a wall-time budget) takes over
+            if self.compiled_rate and "rate_array" not in vars(pde):
+                try:
+                    rate = pde.make_evolution_rate(state, "numba")
+                except (NotImplementedError, AttributeError, TypeError):
+                    rate = None
+                if rate is not None:
+                    self.info["rate"] = "compiled"
+                    return rate
+            if getattr(pde, "rate_array", None) is not None:
+                self.info["rate"] = "rate_array"
+                return pde.rate_array  # the PDE's numpy rate: no field wrapping
+        self.info["rate"] = "py-pde"
+        return self.backend.make_pde_rhs(pde, state)
 
     def _describe(self, y: np.ndarray, t: float, tau: float, shape) -> str:
         msg = (
@@ -271,3 +292,135 @@ class RosenbrockSolver(SolverBase):
             if detail:
                 msg += f"; {detail}"
         return msg
+
+
+class _Integration:
+    """One integration by :class:`RosenbrockSolver`: the step size, the Jacobian and
+    its factorisation, kept from one tracker interval to the next.
+
+    The work of one step is split into named parts: :meth:`factorization` (Jacobian
+    and LU, reused when allowed), :meth:`attempt` (the stages and the error estimate),
+    :meth:`accept` and :meth:`reject` (step-size control), and :meth:`advance` (the
+    loop py-pde calls between tracker times).
+    """
+
+    def __init__(self, solver: RosenbrockSolver, state, rate, post_step_hook, dt):
+        self.solver = solver
+        self.tab = solver.tableau
+        self.info: dict[str, Any] = solver.info
+        self.shape = state.data.shape
+        self.size = int(np.prod(self.shape))
+        self._rate = rate
+        self.post_step_hook = post_step_hook
+        self.factorizer = ShiftedFactorizer(method=solver.linear_solver)
+        self.tau = float(dt) if dt else 1e-6  # the next step to try
+        self.jac: sparse.csc_matrix | None = None
+        self.jac_age = 0  # accepted steps since the Jacobian was evaluated
+        self.reuse = solver.jacobian_reuse  # steps a Jacobian may serve now
+        self.probation = 0  # accepted steps left with fresh Jacobians after a miss
+        self.solve = None
+        self.tau_lu = math.nan  # the step the LU was made for
+        self.stages = np.empty((self.tab.stages, self.size))
+        self.exponent = -1.0 / self.tab.order  # the error estimate is O(tau^order)
+
+    def rate(self, y: np.ndarray, t: float) -> np.ndarray:
+        return np.asarray(self._rate(y.reshape(self.shape), t), dtype=float).ravel()
+
+    def factorization(self, y: np.ndarray, t: float, tau: float):
+        """``solve`` for :math:`I - \\gamma\\tau_{LU} W`: the kept one when the
+        Jacobian may still serve and `tau` is within :data:`REFACTOR_RATIO` of the
+        factorised step, else a new Jacobian and/or LU."""
+        fresh = self.jac is None or self.jac_age >= self.reuse
+        if fresh:
+            self.jac = sparse.csc_matrix(
+                self.solver.pde.jacobian(y.reshape(self.shape), t)
+            )
+            self.jac_age = 0
+            self.info["jacobian_evaluations"] += 1
+        ratio = tau / self.tau_lu if self.tau_lu > 0 else math.inf
+        if fresh or not 1 / REFACTOR_RATIO <= ratio <= REFACTOR_RATIO:
+            self.solve = self.factorizer(self.jac, self.tab.gamma * tau)
+            self.tau_lu = tau
+            self.info["lu_factorizations"] += 1
+            self.info["linear_solver"] = "banded" if self.factorizer.banded else "splu"
+        return self.solve
+
+    def attempt(self, y: np.ndarray, t: float, tau: float) -> tuple[np.ndarray, float]:
+        """One step of the W-method from (t, y): the new state and the error norm."""
+        tab, u = self.tab, self.stages
+        solve = self.factorization(y, t, tau)
+        for i in range(tab.stages):
+            arg = y + tab.a[i, :i] @ u[:i] if i else y
+            rhs = tau * self.rate(arg, t + tab.c[i] * tau)
+            if i:
+                rhs += tab.s[i, :i] @ u[:i]
+            u[i] = solve(rhs)
+        y_new = y + tab.m @ u
+        scale = self.solver.atol + self.solver.rtol * np.maximum(abs(y), abs(y_new))
+        err = (tab.e @ u) / scale
+        return y_new, math.sqrt(float(np.dot(err, err)) / self.size)
+
+    def accept(self, tau: float, err: float) -> None:
+        """Count the step and propose the next one; small growth keeps the LU."""
+        self.info["steps"] += 1
+        self.info["dt_statistics"].add(tau)
+        self.jac_age += 1
+        if self.probation:
+            self.probation -= 1
+            if not self.probation:
+                self.reuse = self.solver.jacobian_reuse
+        if not self.solver.adaptive:
+            return
+        factor = 5.0 if err == 0 else min(5.0, 0.9 * err**self.exponent)
+        if tau < self.tau and factor >= 1:  # a step cut short by the interval end
+            return
+        factor = max(0.2, factor)
+        if 1 <= factor <= REFACTOR_RATIO and tau == self.tau_lu:
+            return  # not worth a new factorisation
+        self.tau = min(self.solver.dt_max, tau * factor)
+
+    def reject(self, y, t: float, tau: float, err: float) -> None:
+        """Shrink the step; a Jacobian older than this step is evaluated anew."""
+        self.info["steps_rejected"] += 1
+        factor = max(0.2, 0.9 * err**self.exponent) if math.isfinite(err) else 0.2
+        self.tau = tau * factor
+        if self.jac_age > 0:  # the Jacobian is older than this step: renew it,
+            self.jac_age = self.reuse  # and take fresh ones for a while
+            self.reuse, self.probation = 1, PROBATION
+        if self.tau < self.solver.dt_min:
+            raise SolverInstability(self.solver._describe(y, t, tau, self.shape))
+
+    def advance(self, field, t_start: float, t_end: float) -> float:
+        """Integrate `field` in place from `t_start` to `t_end`; returns the time."""
+        y = np.array(field.data, dtype=float).ravel()
+        t = t_start
+        post_data = self.info["post_step_data"]
+        adaptive = self.solver.adaptive
+        try:
+            while t < t_end - 1e-12 * max(1.0, abs(t_end)):
+                tau = min(self.tau, t_end - t)
+                with np.errstate(over="ignore", invalid="ignore", divide="ignore"):
+                    y_new, err = self.attempt(y, t, tau)
+                if not (math.isfinite(err) and np.all(np.isfinite(y_new))):
+                    if not adaptive:  # fixed steps: never shrink silently
+                        raise SolverInstability(
+                            f"fixed step dt={tau:.3g} gave a non-finite state at "
+                            f"t={t:.6g}; use a smaller dt or adaptive steps"
+                        )
+                    err = math.inf
+                elif not adaptive:
+                    err = min(err, 1.0)  # fixed steps: accept every finite step
+                if err <= 1:
+                    t += tau
+                    data, post_data = self.post_step_hook(
+                        y_new.reshape(self.shape), t, post_data
+                    )
+                    y = np.asarray(data, dtype=float).ravel()
+                    self.accept(tau, err)
+                else:
+                    self.reject(y, t, tau, err)
+        finally:
+            field.data[:] = y.reshape(self.shape)
+        self.info["post_step_data"] = post_data
+        self.info["dt"] = self.tau
+        return t

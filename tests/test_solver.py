@@ -69,12 +69,56 @@ def test_fixed_step_order_in_time(scheme, order):
     assert order - 0.2 < slope(dts, errors) < order + 0.3
 
 
-def test_stable_far_above_explicit_limit():
-    """dt = 0.05 is 5e4 times the explicit limit ~ h^4/80 at n = 64: still accurate."""
-    n = 64
-    err, info = solve_beam(n, 2.0, dt=0.05, adaptive=False)
-    assert 0.05 > 1e4 * (1 / n) ** 4
+@pytest.mark.parametrize("scheme", ["ros2", "ros34pw2"])
+def test_stable_far_above_explicit_limit(scheme):
+    """dt = 0.05 is 8e5 h^4 at n = 64 (the explicit limit is ~ h^4/80): still
+    accurate, and the fixed steps are reported as such."""
+    err, info = solve_beam(64, 2.0, dt=0.05, adaptive=False, scheme=scheme)
     assert err < 1e-3
+    assert info["dt_adaptive"] is False
+    assert info["steps"] == 40
+
+
+class LogisticPDE(pde.PDEBase):
+    """du/dt = u (1 - u) pointwise, with a deliberately wrong Jacobian W = w J."""
+
+    def __init__(self, w):
+        super().__init__()
+        self.w = w
+
+    def evolution_rate(self, state, t=0):
+        rate = state.copy()
+        rate.data[:] = state.data * (1 - state.data)
+        return rate
+
+    def jacobian(self, state_data, t=0):
+        return sparse.diags(self.w * (1 - 2 * state_data))
+
+
+@pytest.mark.parametrize(("scheme", "order"), [("ros2", 2), ("ros34pw2", 3)])
+def test_w_method_order_holds_with_a_wrong_jacobian(scheme, order):
+    """Both schemes are W-methods: the order does not need the exact Jacobian (the
+    premise of reusing Jacobians across steps). A classical Rosenbrock method drops to
+    first order here (the W = 0 limit is then explicit Euler)."""
+    grid = pde.CartesianGrid([[0, 1]], 4)
+    u0 = pde.ScalarField(grid, [0.1, 0.3, 0.5, 0.7])
+    exact = 1 / (1 + (1 / u0.data - 1) * np.exp(-2.0))
+    dts = [0.2, 0.1, 0.05, 0.025]
+    for w in (0.0, 0.5):
+        errors = []
+        for dt in dts:
+            res = LogisticPDE(w).solve(
+                u0,
+                2.0,
+                dt=dt,
+                solver="rosenbrock",
+                adaptive=False,
+                scheme=scheme,
+                tracker=None,
+                backend="numpy",
+            )
+            errors.append(np.abs(res.data - exact).max())
+        assert order - 0.25 < slope(dts, errors) < order + 0.8, w
 
 
 def test_adaptive_error_follows_tolerance():
@@ -136,6 +180,36 @@ def test_unstable_run_stops_with_message():
         )
 
 
+def test_jacobian_reuse_saves_jacobians_at_the_same_accuracy():
+    """Bu = 30 crossing to t = 0.5: keeping Jacobians (with the rejection rule)
+    evaluates fewer of them and ends within the tolerance of fresh ones at every step;
+    the compiled rate gives the numpy rate's result."""
+    eq = make_pde(Scene.two_filaments(30.0))
+    state = eq.get_initial_state(64)
+    runs = {}
+    for reuse, compiled in ((1, True), (10, True), (10, False)):
+        res, info = eq.solve(
+            state,
+            0.5,
+            dt=1e-6,
+            solver="rosenbrock",
+            tracker=None,
+            backend="numpy",
+            rtol=1e-6,
+            atol=1e-8,
+            jacobian_reuse=reuse,
+            compiled_rate=compiled,
+            ret_info=True,
+        )
+        runs[reuse, compiled] = res.data, info["solver"]
+    fresh, kept = runs[1, True][1], runs[10, True][1]
+    assert fresh["jacobian_evaluations"] == fresh["steps"]  # one per accepted y
+    assert kept["jacobian_evaluations"] < 0.7 * fresh["jacobian_evaluations"]
+    assert kept["rate"] == "compiled" and runs[10, False][1]["rate"] == "rate_array"
+    assert np.abs(runs[1, True][0] - runs[10, True][0]).max() < 1e-5
+    assert np.abs(runs[10, True][0] - runs[10, False][0]).max() < 1e-9
+
+
 def test_solver_rejects_bad_options():
     eq = BeamPDE(16)
     with pytest.raises(ValueError, match="rtol"):
@@ -144,6 +218,8 @@ def test_solver_rejects_bad_options():
         bundling_pde.solver.RosenbrockSolver(pde.DiffusionPDE())
     with pytest.raises(ValueError, match="linear_solver"):
         bundling_pde.solver.RosenbrockSolver(eq, linear_solver="dense")
+    with pytest.raises(ValueError, match="jacobian_reuse"):
+        bundling_pde.solver.RosenbrockSolver(eq, jacobian_reuse=0)
 
 
 @pytest.mark.parametrize("reduce", [True, False])

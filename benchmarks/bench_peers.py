@@ -1,0 +1,315 @@
+"""Our default solver against the stiff solvers a performance-minded user would pick.
+
+Contenders, interleaved in one run (for every tolerance of the ladder each contender
+runs in turn, so that load on the shared machine hits all of them alike):
+
+* ``ours``: ``eq.solve(..., solver="rosenbrock")`` with its defaults (numpy backend,
+  guard rails on, as a user runs it);
+* ``cvode fd-band``: SUNDIALS CVODE (BDF, orders 1-5) through scikit-sundae on our
+  compiled rate, with its own finite-difference banded Jacobian; the unknowns are
+  handed to it point by point (all components at one arclength together), which keeps
+  the band narrow (8 N + 6 wide for N filaments);
+* ``scipy bdf +jac``: ``scipy.integrate.solve_ivp(method="BDF")`` on our compiled rate
+  with our sparse Jacobian;
+* ``py-pde scipy``: py-pde's ScipySolver (BDF, SciPy's finite-difference Jacobian) at
+  one tolerance with a wall-time budget.
+
+Every contender runs from the straight start to ``t_end`` at ``rtol`` on a ladder,
+``atol = rtol / 100``. Its error is the largest deviation of a filament tip from a
+tight run of the same discretisation (CVODE at rtol 1e-12, atol 1e-14). At a target
+error E (1e-6 and 1e-8) a contender's cost is the wall time of its fastest run with
+error <= E; the table prints the others' cost over ours (above 1: ours is faster).
+Wall times: best of three for runs under 0.5 s, after one warm-up run per contender
+and problem (compilation, caches).
+
+    python benchmarks/bench_peers.py              # the whole matrix, ~10-20 min
+    python benchmarks/bench_peers.py --quick      # three cells, short ladder, ~1 min
+    python benchmarks/bench_peers.py --cells pair60 n16 --budget 30
+"""
+
+from __future__ import annotations
+
+import argparse
+import math
+import time
+
+import numpy as np
+from budget import OutOfBudget, limit
+from scipy import sparse
+from scipy.integrate import solve_ivp
+
+from bundling_pde import solver as _solver  # noqa: F401  (registers "rosenbrock")
+from bundling_pde.operators import clamped_free_operators
+from bundling_pde.run import make_pde
+from bundling_pde.scene import Scene
+
+TARGETS = (1e-6, 1e-8)
+LADDER = tuple(10.0 ** (-k / 2) for k in range(6, 21))  # rtol 1e-3 ... 1e-10
+QUICK_LADDER = (1e-4, 1e-6, 1e-8)
+N_POINTS = 128
+
+
+def random_bases(count: int, *, spacing: float = 0.6, seed: int = 1) -> np.ndarray:
+    """`count` bases at least `spacing` apart, uniform in a square of side
+    ``spacing * sqrt(2 count)`` (rejection sampling, reproducible by `seed`)."""
+    rng = np.random.default_rng(seed)
+    half = 0.5 * spacing * math.sqrt(2 * count)
+    bases: list[np.ndarray] = []
+    while len(bases) < count:
+        p = rng.uniform(-half, half, 2)
+        if all(np.hypot(*(p - q)) >= spacing for q in bases):
+            bases.append(p)
+    return np.array(bases)
+
+
+CELLS = {  # name: (description, scene factory, t_end)
+    "pair2": ("pair Bu 2 (reduced)", lambda: Scene.two_filaments(2.0), 2.0),
+    "pair30": ("pair Bu 30 (reduced)", lambda: Scene.two_filaments(30.0), 2.0),
+    "pair60": ("pair Bu 60 (reduced)", lambda: Scene.two_filaments(60.0), 2.0),
+    "pair30_20": (
+        "pair Bu 30/20 (full)",
+        lambda: Scene(bases=[(0.0, 0.5), (0.0, -0.5)], bundling_number=[30.0, 20.0]),
+        2.0,
+    ),
+    "three": (
+        "three filaments Bu 30",
+        lambda: Scene(
+            bases=[(0.0, -0.5), (0.6, 0.3), (-0.4, 0.4)], bundling_number=30.0
+        ),
+        2.0,
+    ),
+    "n4": ("N = 4 random Bu 10", lambda: Scene(random_bases(4), 10.0), 2.0),
+    "n8": ("N = 8 random Bu 10", lambda: Scene(random_bases(8), 10.0), 2.0),
+    "n16": ("N = 16 random Bu 10", lambda: Scene(random_bases(16), 10.0), 2.0),
+}
+QUICK_CELLS = ("pair30", "pair30_20", "n4")
+
+
+# -- helpers ---------------------------------------------------------------------------
+def compiled_rate(eq, state):
+    """Our numba rate on flat arrays (module-level kernel, compiled once, cached)."""
+    shape = state.data.shape
+    rate = eq.make_evolution_rate(state, "numba")
+
+    def flat(t, y):
+        return rate(y.reshape(shape), t).reshape(-1)
+
+    return flat
+
+
+def point_major(eq, state) -> tuple[np.ndarray, int, int]:
+    """Permutation taking our ordering to point-major, and the band (lower, upper)."""
+    rows, n = state.data.shape
+    perm = np.arange(rows * n).reshape(rows, n).T.ravel()  # new index -> old index
+    inverse = np.empty_like(perm)
+    inverse[perm] = np.arange(len(perm))
+    jac = sparse.coo_matrix(eq.jacobian(state.data))
+    diff = inverse[jac.row] - inverse[jac.col]
+    return perm, int(max(0, diff.max())), int(max(0, -diff.min()))
+
+
+def tips(eq, data) -> np.ndarray:
+    """Tip positions of all filaments, shape (N, 2)."""
+    state = eq.get_initial_state(data.shape[-1])
+    state.data[:] = data.reshape(state.data.shape)
+    pos = eq.filament_positions(state)
+    return clamped_free_operators(pos.shape[-1]).tip_value(pos)
+
+
+# -- contenders: each returns the final state data ---------------------------------
+def run_ours(eq, t_end, rtol):
+    state = eq.get_initial_state(N_POINTS)
+    res = eq.solve(
+        state,
+        t_end,
+        dt=1e-6,
+        solver="rosenbrock",
+        tracker=None,
+        backend="numpy",
+        rtol=rtol,
+        atol=rtol / 100,
+    )
+    return res.data
+
+
+def run_cvode_band(eq, t_end, rtol, atol=None):
+    from sksundae.cvode import CVODE
+
+    state = eq.get_initial_state(N_POINTS)
+    shape = state.data.shape
+    rate = compiled_rate(eq, state)
+    perm, lower, upper = point_major(eq, state)
+    inverse = np.empty_like(perm)
+    inverse[perm] = np.arange(len(perm))
+    buf = np.empty(len(perm))
+
+    def rhs(t, y, yp):
+        buf[perm] = y
+        yp[:] = rate(t, buf)[perm]
+
+    solver = CVODE(
+        rhs,
+        method="BDF",
+        linsolver="band",
+        lband=lower,
+        uband=upper,
+        rtol=rtol,
+        atol=rtol / 100 if atol is None else atol,
+        max_num_steps=1_000_000,
+    )
+    sol = solver.solve([0.0, t_end], state.data.ravel()[perm])
+    if not sol.success:
+        raise RuntimeError(f"CVODE: {sol.message}")
+    return sol.y[-1][inverse].reshape(shape)
+
+
+def run_scipy_bdf(eq, t_end, rtol):
+    state = eq.get_initial_state(N_POINTS)
+    shape = state.data.shape
+    sol = solve_ivp(
+        compiled_rate(eq, state),
+        (0.0, t_end),
+        state.data.ravel(),
+        method="BDF",
+        jac=lambda t, y: eq.jacobian(y.reshape(shape), t),
+        rtol=rtol,
+        atol=rtol / 100,
+        t_eval=[t_end],
+    )
+    if not sol.success:
+        raise RuntimeError(f"SciPy BDF: {sol.message}")
+    return sol.y[:, -1].reshape(shape)
+
+
+CONTENDERS = {
+    "ours": run_ours,
+    "cvode fd-band": run_cvode_band,
+    "scipy bdf +jac": run_scipy_bdf,
+}
+OURS = "ours"
+
+
+def timed(run, repeats: int = 3, long: float = 0.5):
+    """Best wall time of up to `repeats` calls (one call if it takes > `long` s)."""
+    wall, result = math.inf, None
+    for _ in range(repeats):
+        start = time.perf_counter()
+        result = run()
+        wall = min(wall, time.perf_counter() - start)
+        if wall > long:
+            break
+    return wall, result
+
+
+def run_pypde(eq, t_end, rtol, budget):
+    """py-pde's ScipySolver (BDF, finite-difference Jacobian) within `budget` s."""
+    spent = limit(eq, budget)
+    state = eq.get_initial_state(N_POINTS)
+    start = time.perf_counter()
+    try:
+        res = eq.solve(
+            state,
+            t_end,
+            solver="scipy",
+            method="BDF",
+            tracker=None,
+            backend="numpy",
+            rtol=rtol,
+            atol=rtol / 100,
+        )
+    except OutOfBudget:
+        return time.perf_counter() - start, None, spent.reached
+    finally:
+        del eq.rate_array  # the instance attribute set by limit()
+    return time.perf_counter() - start, res.data, t_end
+
+
+# -- the matrix ------------------------------------------------------------------------
+def run_cell(key: str, ladder, budget: float, pypde_budget: float) -> dict:
+    label, make_scene, t_end = CELLS[key]
+    eq = make_pde(make_scene())
+    ref_data = run_cvode_band(eq, t_end, 1e-12, atol=1e-14)
+    ref = tips(eq, ref_data)
+    rows = eq.get_initial_state(N_POINTS).data.shape[0]
+    print(f"\n{label}: {rows} fields x {N_POINTS} points, to t = {t_end}")
+    for run in CONTENDERS.values():  # warm-up: compilation, caches, patterns
+        run(eq, 1e-3, 1e-4)
+    runs: dict[str, list[tuple[float, float, float]]] = {c: [] for c in CONTENDERS}
+    done: set[str] = set()
+    start = time.perf_counter()
+    for rtol in ladder:
+        for name, run in CONTENDERS.items():
+            if name in done:
+                continue
+            try:
+                wall, data = timed(lambda run=run, rtol=rtol: run(eq, t_end, rtol))
+                err = float(np.abs(tips(eq, data) - ref).max())
+            except Exception as exc:  # a contender that fails says how, once
+                print(f"  {name:16s} rtol {rtol:.1e}: failed: {exc}")
+                continue
+            runs[name].append((rtol, wall, err))
+            print(f"  {name:16s} rtol {rtol:.1e}: {wall:7.3f} s  tip error {err:.1e}")
+            if err < 0.1 * min(TARGETS):
+                done.add(name)  # tighter runs cannot lower its cost at the targets
+        if time.perf_counter() - start > budget:
+            print(f"  (cell budget {budget:.0f} s spent: ladder stopped at {rtol:.1e})")
+            break
+    wall, data, reached = run_pypde(eq, t_end, 1e-6, pypde_budget)
+    if data is None:
+        pypde = f"t = {reached:.3g} of {t_end} in {wall:.0f} s"
+    else:
+        pypde = f"{wall:.2f} s, tip error {np.abs(tips(eq, data) - ref).max():.1e}"
+    print(f"  py-pde scipy BDF rtol 1e-6: {pypde}")
+    cost = {
+        name: {
+            e: min((w for _, w, err in runs[name] if err <= e), default=math.nan)
+            for e in TARGETS
+        }
+        for name in CONTENDERS
+    }
+    return dict(label=label, cost=cost, pypde=pypde)
+
+
+def table(results: list[dict]) -> str:
+    """Markdown table: our cost, and each peer's cost over ours, at every target."""
+    peers = [c for c in CONTENDERS if c != OURS]
+    head = ["cell"]
+    for e in TARGETS:
+        head += [f"ours @{e:.0e}"] + [f"{p} / ours @{e:.0e}" for p in peers]
+    head.append("py-pde ScipySolver (rtol 1e-6)")
+    lines = ["| " + " | ".join(head) + " |", "|" + "---|" * len(head)]
+    for res in results:
+        row = [res["label"]]
+        for e in TARGETS:
+            ours = res["cost"][OURS][e]
+            row.append(f"{ours:.3f} s" if math.isfinite(ours) else "not reached")
+            for p in peers:
+                other = res["cost"][p][e]
+                if math.isfinite(ours) and math.isfinite(other):
+                    row.append(f"{other / ours:.2f} ({other:.3f} s)")
+                else:
+                    row.append("-" if math.isnan(other) else f"{other:.3f} s")
+        row.append(res["pypde"])
+        lines.append("| " + " | ".join(row) + " |")
+    return "\n".join(lines)
+
+
+def main(cells, *, quick: bool = False, budget: float = 300.0, pypde_budget=20.0):
+    ladder = QUICK_LADDER if quick else LADDER
+    results = [run_cell(key, ladder, budget, pypde_budget) for key in cells]
+    print()
+    print(table(results))
+    return results
+
+
+if __name__ == "__main__":
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument(
+        "--quick", action="store_true", help="three cells, 3 tolerances"
+    )
+    parser.add_argument("--cells", nargs="*", choices=sorted(CELLS), default=None)
+    parser.add_argument("--budget", type=float, default=300.0, help="s per cell")
+    parser.add_argument("--pypde-budget", type=float, default=20.0)
+    args = parser.parse_args()
+    chosen = args.cells or (list(QUICK_CELLS) if args.quick else list(CELLS))
+    main(chosen, quick=args.quick, budget=args.budget, pypde_budget=args.pypde_budget)
