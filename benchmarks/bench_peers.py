@@ -11,12 +11,15 @@ runs in turn, so that load on the shared machine hits all of them alike):
   the band narrow (8 N + 6 wide for N filaments);
 * ``scipy bdf +jac``: ``scipy.integrate.solve_ivp(method="BDF")`` on our compiled rate
   with our sparse Jacobian;
+* ``solver="cvode"``: our registration of CVODE (:mod:`bundling_pde.cvode`): our
+  Jacobian, the guard rails after every internal step;
 * ``py-pde scipy``: py-pde's ScipySolver (BDF, SciPy's finite-difference Jacobian) at
   one tolerance with a wall-time budget.
 
 Every contender runs from the straight start to ``t_end`` at ``rtol`` on a ladder,
 ``atol = rtol / 100``. Its error is the largest deviation of a filament tip from a
-tight run of the same discretisation (CVODE at rtol 1e-12, atol 1e-14). At a target
+tight run of the same discretisation (CVODE with our Jacobian at rtol 1e-12, atol
+1e-14). At a target
 error E (1e-6 and 1e-8) a contender's cost is the wall time of its fastest run with
 error <= E; the table prints the others' cost over ours (above 1: ours is faster).
 Wall times: best of three for runs under 0.5 s, after one warm-up run per contender
@@ -25,6 +28,7 @@ and problem (compilation, caches).
     python benchmarks/bench_peers.py              # the whole matrix, ~10-20 min
     python benchmarks/bench_peers.py --quick      # three cells, short ladder, ~1 min
     python benchmarks/bench_peers.py --cells pair60 n16 --budget 30
+    python benchmarks/bench_peers.py --step-cost  # our cost per step against N only
 """
 
 from __future__ import annotations
@@ -44,7 +48,7 @@ from bundling_pde.run import make_pde
 from bundling_pde.scene import Scene
 
 TARGETS = (1e-6, 1e-8)
-LADDER = tuple(10.0 ** (-k / 2) for k in range(6, 21))  # rtol 1e-3 ... 1e-10
+LADDER = tuple(10.0 ** (-k / 2) for k in range(4, 19))  # rtol 1e-2 ... 1e-9
 QUICK_LADDER = (1e-4, 1e-6, 1e-8)
 N_POINTS = 128
 
@@ -181,10 +185,26 @@ def run_scipy_bdf(eq, t_end, rtol):
     return sol.y[:, -1].reshape(shape)
 
 
+def run_cvode_ours(eq, t_end, rtol, atol=None):
+    """Our registered ``solver="cvode"``: CVODE with our Jacobian and guard rails."""
+    state = eq.get_initial_state(N_POINTS)
+    res = eq.solve(
+        state,
+        t_end,
+        solver="cvode",
+        tracker=None,
+        backend="numpy",
+        rtol=rtol,
+        atol=rtol / 100 if atol is None else atol,
+    )
+    return res.data
+
+
 CONTENDERS = {
     "ours": run_ours,
     "cvode fd-band": run_cvode_band,
     "scipy bdf +jac": run_scipy_bdf,
+    'solver="cvode"': run_cvode_ours,
 }
 OURS = "ours"
 
@@ -228,7 +248,9 @@ def run_pypde(eq, t_end, rtol, budget):
 def run_cell(key: str, ladder, budget: float, pypde_budget: float) -> dict:
     label, make_scene, t_end = CELLS[key]
     eq = make_pde(make_scene())
-    ref_data = run_cvode_band(eq, t_end, 1e-12, atol=1e-14)
+    eq.check_guards = False  # the reference run only
+    ref_data = run_cvode_ours(eq, t_end, 1e-12, atol=1e-14)
+    eq.check_guards = True
     ref = tips(eq, ref_data)
     rows = eq.get_initial_state(N_POINTS).data.shape[0]
     print(f"\n{label}: {rows} fields x {N_POINTS} points, to t = {t_end}")
@@ -294,11 +316,38 @@ def table(results: list[dict]) -> str:
     return "\n".join(lines)
 
 
+def step_cost(counts=(4, 8, 16), t_end=0.5, rtol=1e-4) -> None:
+    """Our wall time per accepted step against the number of filaments (random bases,
+    Bu 10, n = 128), for each factorisation, and the fitted exponent."""
+    print(f"\ncost per step, ours, to t = {t_end}, rtol {rtol:g}:")
+    for method in ("auto", "banded", "splu"):
+        costs = []
+        for count in counts:
+            eq = make_pde(Scene(random_bases(count), 10.0))
+            state = eq.get_initial_state(N_POINTS)
+            kwargs = dict(solver="rosenbrock", tracker=None, backend="numpy")
+            kwargs.update(rtol=rtol, atol=rtol / 100, linear_solver=method)
+            eq.solve(state, 1e-3, **kwargs)  # warm-up
+            start = time.perf_counter()
+            _, info = eq.solve(state, t_end, ret_info=True, **kwargs)
+            wall = time.perf_counter() - start
+            steps = info["solver"]["steps"] + info["solver"]["steps_rejected"]
+            costs.append(wall / steps)
+            print(
+                f"  {method:6s} N = {count:2d}: {steps:4d} steps, "
+                f"{1e3 * wall / steps:6.2f} ms per step ({info['solver']['linear_solver']})"
+            )
+        fit = np.polyfit(np.log(counts), np.log(costs), 1)[0]
+        print(f"  {method:6s} cost per step ~ N^{fit:.2f}")
+
+
 def main(cells, *, quick: bool = False, budget: float = 300.0, pypde_budget=20.0):
     ladder = QUICK_LADDER if quick else LADDER
     results = [run_cell(key, ladder, budget, pypde_budget) for key in cells]
     print()
     print(table(results))
+    if not quick:
+        step_cost()
     return results
 
 
@@ -310,6 +359,10 @@ if __name__ == "__main__":
     parser.add_argument("--cells", nargs="*", choices=sorted(CELLS), default=None)
     parser.add_argument("--budget", type=float, default=300.0, help="s per cell")
     parser.add_argument("--pypde-budget", type=float, default=20.0)
+    parser.add_argument("--step-cost", action="store_true", help="only step cost vs N")
     args = parser.parse_args()
+    if args.step_cost:
+        step_cost()
+        raise SystemExit
     chosen = args.cells or (list(QUICK_CELLS) if args.quick else list(CELLS))
     main(chosen, quick=args.quick, budget=args.budget, pypde_budget=args.pypde_budget)

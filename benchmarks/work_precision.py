@@ -28,7 +28,7 @@ from pathlib import Path
 import numpy as np
 from budget import OutOfBudget, limit
 
-from bundling_pde import solver as _solver  # noqa: F401  (registers "rosenbrock")
+import bundling_pde  # noqa: F401  (registers "rosenbrock" and "cvode")
 from bundling_pde.operators import clamped_free_operators
 from bundling_pde.run import make_pde
 from bundling_pde.scene import Scene
@@ -61,6 +61,16 @@ def _settings(quick: bool) -> list[tuple[str, str, dict, tuple[int, ...]]]:
                     f"ours {scheme} rtol={tol:g}",
                     "rosenbrock",
                     dict(scheme=scheme, rtol=tol, atol=tol / 100),
+                    ours_n,
+                )
+            )
+    for jacobian, name in (("analytic", "ours cvode +jac"), ("fd", "cvode fd-band")):
+        for tol in tols_ours:
+            out.append(
+                (
+                    f"{name} rtol={tol:g}",
+                    "cvode",
+                    dict(rtol=tol, atol=tol / 100, jacobian=jacobian),
                     ours_n,
                 )
             )
@@ -376,7 +386,15 @@ def plot(path, rows, spatial, temporal):
             if not pts:
                 continue
             fam = label.rsplit(" ", 1)[0]
-            marker = "o" if fam.startswith("ours") else "s" if "scipy" in fam else "^"
+            marker = (
+                "o"
+                if fam.startswith("ours")
+                else "s"
+                if "scipy" in fam
+                else "D"
+                if "cvode" in fam
+                else "^"
+            )
             ax.loglog(
                 *zip(*pts, strict=True), marker=marker, color=colours[fam], label=label
             )

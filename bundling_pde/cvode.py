@@ -31,6 +31,7 @@ Registered with py-pde as ``solver="cvode"``.
 from __future__ import annotations
 
 import math
+import warnings
 
 import numpy as np
 from pde.solvers.base import SolverBase
@@ -190,16 +191,18 @@ class CVODESolver(SolverBase):
                 out[perm] = y
                 return out.reshape(shape)
 
-        solver = CVODE(
-            rhs,
-            method="BDF",
-            rtol=self.rtol,
-            atol=self.atol,
-            max_order=self.max_order,
-            first_step=float(dt) if dt else 0.0,
-            max_num_steps=100_000_000,
-            **opts,
-        )
+        with warnings.catch_warnings():  # "custom sparse Jacobian ... ignored": ours
+            warnings.filterwarnings("ignore", "Custom sparse Jacobian", UserWarning)
+            solver = CVODE(
+                rhs,
+                method="BDF",
+                rtol=self.rtol,
+                atol=self.atol,
+                max_order=self.max_order,
+                first_step=float(dt) if dt else 0.0,
+                max_num_steps=100_000_000,
+                **opts,
+            )
         started = {"t": None}
 
         def stepper(field, t_start: float, t_end: float) -> float:
