@@ -20,8 +20,8 @@ Every contender runs from the straight start to ``t_end`` at ``rtol`` on a ladde
 ``atol = rtol / 100``. Its error is the largest deviation of a filament tip from a
 tight run of the same discretisation (CVODE with our Jacobian at rtol 1e-12, atol
 1e-14). At a target
-error E (1e-6 and 1e-8) a contender's cost is the wall time of its fastest run with
-error <= E; the table prints the others' cost over ours (above 1: ours is faster).
+error E (1e-6 and 1e-8) a contender's cost is the wall time of its fastest run that
+reliably meets E (that run and every tighter one of the ladder have error <= E); the table prints the others' cost over ours (above 1: ours is faster).
 Wall times: best of three for runs under 0.5 s, after one warm-up run per contender
 and problem (compilation, caches).
 
@@ -282,14 +282,20 @@ def run_cell(key: str, ladder, budget: float, pypde_budget: float) -> dict:
     else:
         pypde = f"{wall:.2f} s, tip error {np.abs(tips(eq, data) - ref).max():.1e}"
     print(f"  py-pde scipy BDF rtol 1e-6: {pypde}")
-    cost = {
-        name: {
-            e: min((w for _, w, err in runs[name] if err <= e), default=math.nan)
-            for e in TARGETS
-        }
-        for name in CONTENDERS
-    }
+    cost = {name: {e: cost_at(runs[name], e) for e in TARGETS} for name in CONTENDERS}
     return dict(label=label, cost=cost, pypde=pypde)
+
+
+def cost_at(runs: list[tuple[float, float, float]], target: float) -> float:
+    """Wall time of the fastest run (rtol, wall, error) that reliably meets `target`:
+    it and every tighter run of the ladder have an error <= target (the error at a
+    fixed time is not monotonic in rtol; a lucky loose run does not count)."""
+    runs = sorted(runs, reverse=True)  # loose to tight
+    good = [err <= target for _, _, err in runs]
+    for k in range(len(runs)):
+        if all(good[k:]):
+            return min(w for _, w, _ in runs[k:])
+    return math.nan
 
 
 def table(results: list[dict]) -> str:

@@ -154,6 +154,10 @@ SCHEMES = {"ros2": ROS2, "ros34pw2": ROS34PW2}
 REFACTOR_RATIO = 1.2
 """float: a step more than this factor away from the factorised one is refactorised"""
 
+HOLD_GROWTH = 1.2
+"""float: a proposed growth of the step up to this factor is declined (the step and
+its LU are kept)"""
+
 
 PROBATION = 20
 """int: accepted steps with a fresh Jacobian at every step after a step with a kept
@@ -375,7 +379,7 @@ class _Integration:
         if tau < self.tau and factor >= 1:  # a step cut short by the interval end
             return
         factor = max(0.2, factor)
-        if 1 <= factor <= REFACTOR_RATIO and tau == self.tau_lu:
+        if 1 <= factor <= HOLD_GROWTH and tau == self.tau_lu:
             return  # not worth a new factorisation
         self.tau = min(self.solver.dt_max, tau * factor)
 
