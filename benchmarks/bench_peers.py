@@ -19,7 +19,7 @@ runs in turn, so that load on the shared machine hits all of them alike):
 Every contender runs from the straight start to ``t_end`` at ``rtol`` on a ladder,
 ``atol = rtol / 100``. Its error is the largest deviation of a filament tip from a
 tight run of the same discretisation (CVODE with our Jacobian at rtol 1e-12, atol
-1e-14). At a target
+1e-14; for N = 16 at rtol 1e-10, atol 1e-12, to keep the reference within minutes). At a target
 error E (1e-6 and 1e-8) a contender's cost is the wall time of its fastest run that
 reliably meets E (that run and every tighter one of the ladder have error <= E); the table prints the others' cost over ours (above 1: ours is faster).
 Wall times: best of three for runs under 0.5 s, after one warm-up run per contender
@@ -167,11 +167,30 @@ def run_cvode_band(eq, t_end, rtol, atol=None):
     return sol.y[-1][inverse].reshape(shape)
 
 
+RUN_BUDGET = 30.0
+"""float: wall-time budget of one SciPy BDF run (it crawls at tight tolerances)"""
+
+
 def run_scipy_bdf(eq, t_end, rtol):
     state = eq.get_initial_state(N_POINTS)
+    rate, deadline = compiled_rate(eq, state), time.perf_counter() + RUN_BUDGET
+
+    def limited(t, y):
+        if time.perf_counter() > deadline:
+            raise OutOfBudget
+        return rate(t, y)
+
+    try:
+        sol = _scipy_bdf(eq, limited, state, t_end, rtol)
+    except OutOfBudget:
+        raise RuntimeError(f"out of the {RUN_BUDGET:.0f} s run budget") from None
+    return sol
+
+
+def _scipy_bdf(eq, rate, state, t_end, rtol):
     shape = state.data.shape
     sol = solve_ivp(
-        compiled_rate(eq, state),
+        rate,
         (0.0, t_end),
         state.data.ravel(),
         method="BDF",
@@ -249,10 +268,11 @@ def run_cell(key: str, ladder, budget: float, pypde_budget: float) -> dict:
     label, make_scene, t_end = CELLS[key]
     eq = make_pde(make_scene())
     eq.check_guards = False  # the reference run only
-    ref_data = run_cvode_ours(eq, t_end, 1e-12, atol=1e-14)
+    rows = eq.get_initial_state(N_POINTS).data.shape[0]
+    ref_rtol = 1e-12 if rows <= 16 else 1e-10  # N = 16: minutes otherwise
+    ref_data = run_cvode_ours(eq, t_end, ref_rtol, atol=ref_rtol / 100)
     eq.check_guards = True
     ref = tips(eq, ref_data)
-    rows = eq.get_initial_state(N_POINTS).data.shape[0]
     print(f"\n{label}: {rows} fields x {N_POINTS} points, to t = {t_end}")
     for run in CONTENDERS.values():  # warm-up: compilation, caches, patterns
         run(eq, 1e-3, 1e-4)
@@ -268,6 +288,8 @@ def run_cell(key: str, ladder, budget: float, pypde_budget: float) -> dict:
                 err = float(np.abs(tips(eq, data) - ref).max())
             except Exception as exc:  # a contender that fails says how, once
                 print(f"  {name:16s} rtol {rtol:.1e}: failed: {exc}")
+                if "budget" in str(exc):
+                    done.add(name)  # tighter runs would take longer still
                 continue
             runs[name].append((rtol, wall, err))
             print(f"  {name:16s} rtol {rtol:.1e}: {wall:7.3f} s  tip error {err:.1e}")
@@ -316,7 +338,7 @@ def table(results: list[dict]) -> str:
                 if math.isfinite(ours) and math.isfinite(other):
                     row.append(f"{other / ours:.2f} ({other:.3f} s)")
                 else:
-                    row.append("-" if math.isnan(other) else f"{other:.3f} s")
+                    row.append("not reached" if math.isnan(other) else f"{other:.3f} s")
         row.append(res["pypde"])
         lines.append("| " + " | ".join(row) + " |")
     return "\n".join(lines)
