@@ -21,6 +21,7 @@ runs (error against n), temporal from fixed steps (error against dt, at fixed n)
 from __future__ import annotations
 
 import argparse
+import json
 import math
 import time
 from pathlib import Path
@@ -28,10 +29,10 @@ from pathlib import Path
 import numpy as np
 from budget import OutOfBudget, limit
 
+import bundling_pde  # noqa: F401  (registers "rosenbrock" and "cvode")
 from bundling_pde.io.run import make_pde
 from bundling_pde.model.operators import clamped_free_operators
 from bundling_pde.model.scene import Scene
-from bundling_pde.numerics import rosenbrock as _solver  # noqa: F401  (registers "rosenbrock")
 from bundling_pde.numerics.newton import newton_steady_state
 
 PROBLEMS = {"steady": (1.0, 3.0), "dynamics": (30.0, 0.05)}
@@ -61,6 +62,16 @@ def _settings(quick: bool) -> list[tuple[str, str, dict, tuple[int, ...]]]:
                     f"ours {scheme} rtol={tol:g}",
                     "rosenbrock",
                     dict(scheme=scheme, rtol=tol, atol=tol / 100),
+                    ours_n,
+                )
+            )
+    for jacobian, name in (("analytic", "ours cvode +jac"), ("fd", "cvode fd-band")):
+        for tol in tols_ours:
+            out.append(
+                (
+                    f"{name} rtol={tol:g}",
+                    "cvode",
+                    dict(rtol=tol, atol=tol / 100, jacobian=jacobian),
                     ours_n,
                 )
             )
@@ -301,6 +312,7 @@ def main(out_dir="docs", *, budget: float = 20.0, quick: bool = False) -> dict:
                     flush=True,
                 )
     write_table(out_dir / "work_precision.md", rows, spatial, temporal, refs, budget)
+    save_results(out_dir / "work_precision.json", rows, spatial, temporal)
     plot(out_dir / "work_precision.png", rows, spatial, temporal)
     print(f"total {time.perf_counter() - t0:.0f} s")
     return dict(rows=rows, spatial=spatial, temporal=temporal)
@@ -356,52 +368,101 @@ def write_table(path, rows, spatial, temporal, refs, budget):
     Path(path).write_text("\n".join(lines) + "\n")
 
 
+MARKERS = "osD^v<>pX*"
+
+
+def _family_and_tolerance(label: str) -> tuple[str, str]:
+    """'ours ros34pw2 rtol=0.001' -> ('ours ros34pw2', 'rtol=0.001')."""
+    fam, _, tol = label.rpartition(" ")
+    return (fam, tol) if "=" in tol or tol.startswith("dt") else (label, "")
+
+
 def plot(path, rows, spatial, temporal):
+    """One panel per problem (tip error against wall time), one colour per solver and
+    one marker per tolerance (lines join the grid sizes n of one setting), the
+    legends beside the panels; then the spatial and temporal orders."""
     import matplotlib
 
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
+    from matplotlib.lines import Line2D
 
-    fig, axes = plt.subplots(2, 2, figsize=(12, 10))
-    families = sorted({r["label"].rsplit(" ", 1)[0] for r in rows})
-    cmap = plt.get_cmap("tab20")
-    colours = {f: cmap(k % 20) for k, f in enumerate(families)}
-    for ax, problem in zip(axes[0], PROBLEMS, strict=True):
-        for label in dict.fromkeys(r["label"] for r in rows):
+    labels = list(dict.fromkeys(r["label"] for r in rows))
+    families = list(dict.fromkeys(_family_and_tolerance(lb)[0] for lb in labels))
+    tolerances = list(dict.fromkeys(_family_and_tolerance(lb)[1] for lb in labels))
+    cmap = plt.get_cmap("tab10" if len(families) <= 10 else "tab20")
+    colour = {f: cmap(k % cmap.N) for k, f in enumerate(families)}
+    marker = {t: MARKERS[k % len(MARKERS)] for k, t in enumerate(tolerances)}
+    fig = plt.figure(figsize=(13, 9.5), layout="constrained")
+    grid = fig.add_gridspec(2, 3, width_ratios=[1, 1, 0.55])
+    for col, problem in enumerate(PROBLEMS):
+        ax = fig.add_subplot(grid[0, col])
+        for label in labels:
+            fam, tol = _family_and_tolerance(label)
             pts = [
                 (r["wall"], r["err_tip"])
                 for r in rows
                 if r["problem"] == problem and r["label"] == label and "err_tip" in r
             ]
-            if not pts:
-                continue
-            fam = label.rsplit(" ", 1)[0]
-            marker = "o" if fam.startswith("ours") else "s" if "scipy" in fam else "^"
-            ax.loglog(
-                *zip(*pts, strict=True), marker=marker, color=colours[fam], label=label
-            )
+            if pts:
+                ax.loglog(
+                    *zip(*pts, strict=True),
+                    marker=marker[tol],
+                    color=colour[fam],
+                    lw=1,
+                    ms=5,
+                )
         bu, t_end = PROBLEMS[problem]
         ax.set(
             xlabel="wall time [s]",
-            ylabel="tip error",
-            title=f"{problem}: Bu = {bu:g}, t = {t_end:g}",
+            ylabel="tip error (units of h0)",
+            title=f"{problem}: Bu = {bu:g}, to t = {t_end:g}",
         )
-        ax.legend(fontsize=6, ncol=2)
-    ax = axes[1, 0]
+        ax.grid(True, which="major", alpha=0.3)
+    legend_ax = fig.add_subplot(grid[0, 2])
+    legend_ax.axis("off")
+    solver_handles = [Line2D([], [], color=colour[f], lw=2, label=f) for f in families]
+    tol_handles = [
+        Line2D([], [], color="0.3", marker=marker[t], ls="", label=t or "(one setting)")
+        for t in tolerances
+    ]
+    first = legend_ax.legend(
+        handles=solver_handles, title="solver (colour)", loc="upper left", fontsize=8
+    )
+    legend_ax.add_artist(first)
+    legend_ax.legend(
+        handles=tol_handles, title="tolerance (marker)", loc="lower left", fontsize=8
+    )
+    ax = fig.add_subplot(grid[1, 0])
     for problem, (ns, errs, _) in spatial.items():
         ax.loglog(ns, errs, "o-", label=f"{problem} (slope {-slope(ns, errs):.2f})")
     ns = np.array(spatial["steady"][0], dtype=float)
     ax.loglog(ns, spatial["steady"][1][0] * (ns / ns[0]) ** -2, "k--", label="n^-2")
     ax.set(xlabel="grid points n", ylabel="tip error", title="spatial convergence")
     ax.legend(fontsize=8)
-    ax = axes[1, 1]
+    ax = fig.add_subplot(grid[1, 1])
     for label, (dts, errs, nominal) in temporal.items():
         ax.loglog(dts, errs, "o-", label=f"{label}: {slope(dts, errs):.2f} ({nominal})")
     ax.set(xlabel="time step dt", ylabel="tip error", title="temporal convergence")
-    ax.legend(fontsize=8)
-    fig.tight_layout()
-    fig.savefig(path, dpi=110)
+    ax.legend(fontsize=7, loc="upper left", bbox_to_anchor=(1.02, 1.0))
+    fig.savefig(path, dpi=100)
     plt.close(fig)
+
+
+def save_results(path, rows, spatial, temporal) -> None:
+    """Everything the picture needs, as JSON (for ``--replot``)."""
+    keep = [{k: v for k, v in r.items() if k != "obs"} for r in rows]
+    data = {"rows": keep, "spatial": spatial, "temporal": temporal}
+    Path(path).write_text(json.dumps(data, indent=1, default=float))
+
+
+def replot(out_dir="docs") -> None:
+    """Draw ``work_precision.png`` again from ``work_precision.json``."""
+    out_dir = Path(out_dir)
+    data = json.loads((out_dir / "work_precision.json").read_text())
+    plot(
+        out_dir / "work_precision.png", data["rows"], data["spatial"], data["temporal"]
+    )
 
 
 if __name__ == "__main__":
@@ -409,5 +470,11 @@ if __name__ == "__main__":
     parser.add_argument("--out", default="docs", help="folder for the table and figure")
     parser.add_argument("--budget", type=float, default=20.0, help="seconds per cell")
     parser.add_argument("--quick", action="store_true", help="small smoke run")
+    parser.add_argument(
+        "--replot", action="store_true", help="only redraw the figure from the JSON"
+    )
     args = parser.parse_args()
-    main(args.out, budget=args.budget, quick=args.quick)
+    if args.replot:
+        replot(args.out)
+    else:
+        main(args.out, budget=args.budget, quick=args.quick)

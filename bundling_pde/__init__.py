@@ -15,6 +15,7 @@ from .model.factory import make_pde
 from .model.full import BundlingPDE
 from .model.ring import RingPDE
 from .model.scene import Repulsion, Scene
+from .numerics import cvode as _cvode  # noqa: F401  (registers solver="cvode")
 from .numerics import rosenbrock as _solver  # noqa: F401  (registers solver="rosenbrock")
 from .numerics.newton import newton_steady_state
 

@@ -21,11 +21,8 @@ MOVED = {
     "bundling_pde.dimensional": "bundling_pde.analysis.dimensional",
     "bundling_pde.factory": "bundling_pde.model.factory",
     "bundling_pde.guards": "bundling_pde.model.guards",
-    "bundling_pde.html_view": "bundling_pde.io.html_view",
     "bundling_pde.interactions": "bundling_pde.model.interactions",
-    "bundling_pde.interrupt": "bundling_pde.numerics.interrupt",
     "bundling_pde.linsolve": "bundling_pde.numerics.linsolve",
-    "bundling_pde.nonlocal_model": "bundling_pde.model.nonlocal_model",
     "bundling_pde.operators": "bundling_pde.model.operators",
     "bundling_pde.playback": "bundling_pde.io.playback",
     "bundling_pde.plotting": "bundling_pde.io.plotting",
@@ -39,7 +36,6 @@ MOVED = {
     "bundling_pde.storage": "bundling_pde.io.storage",
     "bundling_pde.sweeps": "bundling_pde.io.sweeps",
     "bundling_pde.trackers": "bundling_pde.io.trackers",
-    "bundling_pde.vtk_export": "bundling_pde.io.vtk_export",
     "bundling_pde.reduced": "bundling_pde.model.ring",
 }
 """dict: old module name -> new module name"""

@@ -160,11 +160,19 @@ def test_scene_file_never_overwritten(tmp_path, scene, capsys, spelling):
 
 
 def test_failed_run_keeps_earlier_file(tmp_path, scene, good_run, capsys):
-    """--rtol 10 makes the pair pass through each other: exit 1, file untouched."""
+    """Bu = 60 without repulsion squeezes the pair into contact, a guard stops the
+    run: exit 1, the earlier file untouched."""
+    contact = tmp_path / "contact.toml"
+    contact.write_text(
+        "[[filament]]\nbase = [0.0, -0.5]\nbu = 60\n\n"
+        "[[filament]]\nbase = [0.0, 0.5]\nbu = 60\n\n"
+        "[repulsion]\nstrength = 0\n"
+    )
     before = digest(tmp_path)
     code, out, err = call(
-        capsys, "run", scene, "--t-end", 0.5, "--rtol", 10, "--out", good_run, "--force"
-    )
+        capsys, "run", contact, "--t-end", 1, "--grid-points", 32, "--out", good_run,
+        "--force",
+    )  # fmt: skip
     assert code == 1 and out == ""
     one_line(err, "run failed")
     assert digest(tmp_path) == before  # no stub, no temporary or lock file left
