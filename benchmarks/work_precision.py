@@ -21,7 +21,6 @@ runs (error against n), temporal from fixed steps (error against dt, at fixed n)
 from __future__ import annotations
 
 import argparse
-import json
 import math
 import time
 from pathlib import Path
@@ -312,7 +311,6 @@ def main(out_dir="docs", *, budget: float = 20.0, quick: bool = False) -> dict:
                     flush=True,
                 )
     write_table(out_dir / "work_precision.md", rows, spatial, temporal, refs, budget)
-    save_results(out_dir / "work_precision.json", rows, spatial, temporal)
     plot(out_dir / "work_precision.png", rows, spatial, temporal)
     print(f"total {time.perf_counter() - t0:.0f} s")
     return dict(rows=rows, spatial=spatial, temporal=temporal)
@@ -419,7 +417,7 @@ def plot(path, rows, spatial, temporal):
             title=f"{problem}: Bu = {bu:g}, to t = {t_end:g}",
         )
         ax.grid(True, which="major", alpha=0.3)
-    legend_ax = fig.add_subplot(grid[0, 2])
+    legend_ax = fig.add_subplot(grid[:, 2])
     legend_ax.axis("off")
     solver_handles = [Line2D([], [], color=colour[f], lw=2, label=f) for f in families]
     tol_handles = [
@@ -431,7 +429,11 @@ def plot(path, rows, spatial, temporal):
     )
     legend_ax.add_artist(first)
     legend_ax.legend(
-        handles=tol_handles, title="tolerance (marker)", loc="lower left", fontsize=8
+        handles=tol_handles,
+        title="tolerance or step (marker)",
+        loc="upper left",
+        bbox_to_anchor=(0.0, 0.45),
+        fontsize=8,
     )
     ax = fig.add_subplot(grid[1, 0])
     for problem, (ns, errs, _) in spatial.items():
@@ -444,25 +446,46 @@ def plot(path, rows, spatial, temporal):
     for label, (dts, errs, nominal) in temporal.items():
         ax.loglog(dts, errs, "o-", label=f"{label}: {slope(dts, errs):.2f} ({nominal})")
     ax.set(xlabel="time step dt", ylabel="tip error", title="temporal convergence")
-    ax.legend(fontsize=7, loc="upper left", bbox_to_anchor=(1.02, 1.0))
+    ax.legend(fontsize=7, loc="lower right")
     fig.savefig(path, dpi=100)
     plt.close(fig)
 
 
-def save_results(path, rows, spatial, temporal) -> None:
-    """Everything the picture needs, as JSON (for ``--replot``)."""
-    keep = [{k: v for k, v in r.items() if k != "obs"} for r in rows]
-    data = {"rows": keep, "spatial": spatial, "temporal": temporal}
-    Path(path).write_text(json.dumps(data, indent=1, default=float))
+def orders(quick: bool = False):
+    """References, spatial and temporal orders (deterministic: no timings)."""
+    ladder = (16, 32, 64, 128) if quick else (16, 32, 64, 128, 256, 512)
+    refs = {"steady": steady_reference(ladder), "dynamics": dynamics_reference(ladder)}
+    spatial = {}
+    for problem, (obs, ref, order) in refs.items():
+        ns = list(ladder[:-1])
+        spatial[problem] = (ns, [tip_error(obs[n], ref) for n in ns], order)
+    return refs, spatial, temporal_orders(quick)
+
+
+def read_rows(path) -> list[dict]:
+    """The cells (problem, solver, n, wall time, tip error) of ``work_precision.md``."""
+    rows = []
+    for line in Path(path).read_text().splitlines():
+        parts = [p.strip() for p in line.strip().strip("|").split("|")]
+        if len(parts) != 8 or parts[0] not in PROBLEMS:
+            continue
+        problem, label, n, wall, tip, _, _, status = parts
+        row = {"problem": problem, "label": label, "n": int(n), "status": status}
+        if wall:
+            row["wall"] = float(wall)
+        if tip:
+            row["err_tip"] = float(tip)
+        rows.append(row)
+    return rows
 
 
 def replot(out_dir="docs") -> None:
-    """Draw ``work_precision.png`` again from ``work_precision.json``."""
+    """Draw ``work_precision.png`` again: the cells from ``work_precision.md`` (its
+    wall times are kept, not remeasured), the orders recomputed (deterministic)."""
     out_dir = Path(out_dir)
-    data = json.loads((out_dir / "work_precision.json").read_text())
-    plot(
-        out_dir / "work_precision.png", data["rows"], data["spatial"], data["temporal"]
-    )
+    rows = read_rows(out_dir / "work_precision.md")
+    _, spatial, temporal = orders()
+    plot(out_dir / "work_precision.png", rows, spatial, temporal)
 
 
 if __name__ == "__main__":
@@ -471,7 +494,9 @@ if __name__ == "__main__":
     parser.add_argument("--budget", type=float, default=20.0, help="seconds per cell")
     parser.add_argument("--quick", action="store_true", help="small smoke run")
     parser.add_argument(
-        "--replot", action="store_true", help="only redraw the figure from the JSON"
+        "--replot",
+        action="store_true",
+        help="redraw the figure from work_precision.md (orders recomputed)",
     )
     args = parser.parse_args()
     if args.replot:
