@@ -11,10 +11,9 @@ once and then, per step, only moves values:
   banded (lower plus upper bandwidth at most `max_band`), :math:`M` is factorised by
   LAPACK's banded LU (``dgbtrf``, :math:`O(n\,b^2)`); otherwise by SuperLU
   (``splu``). Filaments couple only at the same arclength (and through the
-  seven-point fourth difference), so the bandwidth is about 14 N for N filaments;
-  on this machine the banded LU was 1.8 to 3.4 times faster than SuperLU for N = 2
-  to 10 filaments on 64 to 256 points (bandwidths 24 to 154;
-  ``python benchmarks/bench_timings.py``).
+  seven-point fourth difference), so the bandwidth is about 14 N for N filaments.
+  The two factorisations are compared by ``python benchmarks/bench_timings.py``
+  (figures in the README).
 
 .. autosummary::
    :nosignatures:
