@@ -38,7 +38,7 @@ import math
 import time
 
 import numpy as np
-from budget import OutOfBudget, limit
+from budget import OutOfBudget, best_of, limit
 from scipy import sparse
 from scipy.integrate import solve_ivp
 
@@ -228,18 +228,6 @@ CONTENDERS = {
 OURS = "ours"
 
 
-def timed(run, repeats: int = 3, long: float = 0.5):
-    """Best wall time of up to `repeats` calls (one call if it takes > `long` s)."""
-    wall, result = math.inf, None
-    for _ in range(repeats):
-        start = time.perf_counter()
-        result = run()
-        wall = min(wall, time.perf_counter() - start)
-        if wall > long:
-            break
-    return wall, result
-
-
 def run_pypde(eq, t_end, rtol, budget):
     """py-pde's ScipySolver (BDF, finite-difference Jacobian) within `budget` s."""
     spent = limit(eq, budget)
@@ -284,7 +272,9 @@ def run_cell(key: str, ladder, budget: float, pypde_budget: float) -> dict:
             if name in done:
                 continue
             try:
-                wall, data = timed(lambda run=run, rtol=rtol: run(eq, t_end, rtol))
+                wall, data = best_of(
+                    lambda run=run, rtol=rtol: run(eq, t_end, rtol), long=0.5
+                )
                 err = float(np.abs(tips(eq, data) - ref).max())
             except Exception as exc:  # a contender that fails says how, once
                 print(f"  {name:16s} rtol {rtol:.1e}: failed: {exc}")
