@@ -25,7 +25,8 @@ from pathlib import Path
 import numpy as np
 from budget import OutOfBudget, limit
 
-from bundling_pde.io.run import make_pde, summarize
+from bundling_pde.io.run import summarize
+from bundling_pde.model.factory import make_pde
 from bundling_pde.model.full import BundlingPDE
 from bundling_pde.model.guards import IllPosedError
 from bundling_pde.model.scene import Repulsion, Scene

@@ -29,7 +29,7 @@ import numpy as np
 from budget import OutOfBudget, limit
 
 import bundling_pde  # noqa: F401  (registers "rosenbrock" and "cvode")
-from bundling_pde.io.run import make_pde
+from bundling_pde.model.factory import make_pde
 from bundling_pde.model.operators import clamped_free_operators
 from bundling_pde.model.scene import Scene
 from bundling_pde.numerics.newton import newton_steady_state

@@ -3,11 +3,15 @@
 The model is the long-wavelength equation of Man, Page, Poole & Lauga for N straight
 elastic filaments, clamped and rotated at s = 0 and free at s = 1, coupled by rotlet and
 stokeslet hydrodynamic interactions and governed by the Bundling number Bu.
+
+The public API is the list :data:`__all__` below, each name imported from the module
+that defines it; everything else is imported from its own module
+(``from bundling_pde.analysis.stability import ...``). Importing the package registers
+the solvers ``"rosenbrock"`` and ``"cvode"`` with py-pde.
 """
 
 from __future__ import annotations
 
-from . import _compat
 from .io.run import solve_scene, steady_state
 from .io.trackers import BendingEnergyTracker, DistanceTracker, SteadyStateTracker
 from .model.base import FilamentPDE
@@ -16,16 +20,14 @@ from .model.full import BundlingPDE
 from .model.ring import RingPDE
 from .model.scene import Repulsion, Scene
 from .numerics import cvode as _cvode  # noqa: F401  (registers solver="cvode")
-from .numerics import rosenbrock as _solver  # noqa: F401  (registers solver="rosenbrock")
+from .numerics import rosenbrock as _rosenbrock  # noqa: F401  (registers "rosenbrock")
 from .numerics.newton import newton_steady_state
-
-_compat.install()
 
 __all__ = [
     "BendingEnergyTracker",
     "BundlingPDE",
-    "FilamentPDE",
     "DistanceTracker",
+    "FilamentPDE",
     "Repulsion",
     "RingPDE",
     "Scene",

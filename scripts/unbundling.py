@@ -49,7 +49,8 @@ from bundling_pde.io.plotting import (
     shape_limit,
     validity_note,
 )
-from bundling_pde.io.run import make_pde, solve_scene
+from bundling_pde.io.run import solve_scene
+from bundling_pde.model.factory import make_pde
 from bundling_pde.model.scene import Scene
 
 OUT = Path(__file__).parents[1] / "output"

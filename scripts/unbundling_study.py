@@ -41,7 +41,8 @@ from pde.trackers.base import FinishedSimulation
 
 from bundling_pde.analysis.diagnostics import pair_distances
 from bundling_pde.io.plotting import COLORS, save_figure
-from bundling_pde.io.run import make_pde, solve_scene
+from bundling_pde.io.run import solve_scene
+from bundling_pde.model.factory import make_pde
 from bundling_pde.model.scene import Repulsion, Scene
 
 sys.path.insert(0, str(Path(__file__).parent))

@@ -1,5 +1,6 @@
-"""The package's layers: each imports only from itself and the layers below it, and
-only the command line sees argparse (README, "Architecture")."""
+"""The package's layers: each imports only from itself and the layers below it, only the
+command line sees argparse, every name is imported from the module that defines it, and
+no modules import each other in a circle (docs/architecture.md)."""
 
 from __future__ import annotations
 
@@ -8,7 +9,8 @@ from pathlib import Path
 
 import pytest
 
-PACKAGE = Path(__file__).parents[1] / "bundling_pde"
+ROOT = Path(__file__).parents[1]
+PACKAGE = ROOT / "bundling_pde"
 BELOW = {
     "numerics": set(),
     "model": {"numerics"},
@@ -47,3 +49,194 @@ def test_only_the_command_line_sees_argparse():
         if any(module == "argparse" for _, module in imports(path))
     }
     assert users == {"cli.py"}
+
+
+def module_name(path: Path) -> str:
+    """Dotted name of a file under ROOT (``bundling_pde/io/run.py`` -> ``bundling_pde.io.run``)."""
+    parts = list(path.relative_to(ROOT).with_suffix("").parts)
+    return ".".join(parts[:-1] if parts[-1] == "__init__" else parts)
+
+
+def module_file(name: str) -> Path | None:
+    """The file of a dotted module name of the package, or None."""
+    base = ROOT.joinpath(*name.split("."))
+    for candidate in (base / "__init__.py", base.with_suffix(".py")):
+        if candidate.exists():
+            return candidate
+    return None
+
+
+def defined_names(path: Path) -> set[str]:
+    """Names a module binds itself at its top level (def, class, assignment), not by import."""
+    names: set[str] = set()
+
+    def visit(body):
+        for node in body:
+            if isinstance(node, ast.FunctionDef | ast.AsyncFunctionDef | ast.ClassDef):
+                names.add(node.name)
+            elif isinstance(node, ast.Assign | ast.AnnAssign | ast.AugAssign):
+                targets = node.targets if isinstance(node, ast.Assign) else [node.target]
+                names.update(n.id for t in targets for n in ast.walk(t) if isinstance(n, ast.Name))
+            elif isinstance(node, ast.If | ast.Try | ast.With):
+                visit(node.body)
+                visit(getattr(node, "orelse", []))
+                visit(getattr(node, "finalbody", []))
+                for handler in getattr(node, "handlers", []):
+                    visit(handler.body)
+
+    visit(ast.parse(path.read_text()).body)
+    return names
+
+
+def imported_from(path: Path, node: ast.ImportFrom) -> str:
+    """Absolute dotted name of the module a ``from ... import`` in `path` reads."""
+    if node.level == 0:
+        return node.module or ""
+    package = module_name(path).split(".")
+    if path.name != "__init__.py":
+        package = package[:-1]
+    package = package[: len(package) - node.level + 1]
+    return ".".join(package + ([node.module] if node.module else []))
+
+
+def package_imports(path: Path) -> list[tuple[int, str, str]]:
+    """(line, module, name) of every name `path` imports from a package module.
+
+    ``import bundling_pde.x`` gives name ``""``; names imported inside functions count.
+    """
+    found = []
+    for node in ast.walk(ast.parse(path.read_text())):
+        if isinstance(node, ast.ImportFrom):
+            module = imported_from(path, node)
+            if module.split(".")[0] == "bundling_pde":
+                found += [(node.lineno, module, alias.name) for alias in node.names]
+        elif isinstance(node, ast.Import):
+            found += [
+                (node.lineno, alias.name, "")
+                for alias in node.names
+                if alias.name.split(".")[0] == "bundling_pde"
+            ]
+    return found
+
+
+SOURCES = sorted(
+    path
+    for folder in ("bundling_pde", "tests", "scripts", "benchmarks")
+    for path in (ROOT / folder).rglob("*.py")
+)
+
+
+def test_every_name_is_imported_from_the_module_that_defines_it():
+    """No re-exports: ``from m import x`` needs ``x`` defined in ``m`` (or a submodule ``m.x``)."""
+    wrong = []
+    for path in SOURCES:
+        for line, module, name in package_imports(path):
+            where = f"{path.relative_to(ROOT)}:{line}"
+            file = module_file(module)
+            if file is None:
+                wrong.append(f"{where}: no module {module}")
+            elif name == "*":
+                wrong.append(f"{where}: star import from {module}")
+            elif name and name not in defined_names(file):
+                if module_file(f"{module}.{name}") is None:
+                    wrong.append(f"{where}: {module} does not define {name}")
+    assert wrong == []
+
+
+def test_the_public_api_is_listed_once():
+    """``bundling_pde.__all__`` names each imported public name, and each resolves."""
+    import bundling_pde
+
+    tree = ast.parse((PACKAGE / "__init__.py").read_text())
+    public = {
+        alias.asname or alias.name
+        for node in tree.body
+        if isinstance(node, ast.ImportFrom) and node.module != "__future__"
+        for alias in node.names
+        if not (alias.asname or alias.name).startswith("_")
+    }
+    assert sorted(bundling_pde.__all__) == sorted(public)
+    assert len(set(bundling_pde.__all__)) == len(bundling_pde.__all__)
+    for name in bundling_pde.__all__:
+        assert getattr(bundling_pde, name).__module__.startswith("bundling_pde.")
+
+
+def import_graph(*, inside_functions: bool) -> dict[str, set[str]]:
+    """Module -> package modules it imports (at its top level, or anywhere)."""
+    graph: dict[str, set[str]] = {}
+    for path in sorted(PACKAGE.rglob("*.py")):
+        tree = ast.parse(path.read_text())
+        nodes = ast.walk(tree) if inside_functions else iter(tree.body)
+        targets = set()
+        for node in nodes:
+            if isinstance(node, ast.ImportFrom):
+                module = imported_from(path, node)
+                for alias in node.names:
+                    sub = f"{module}.{alias.name}"
+                    targets.add(sub if module_file(sub) else module)
+            elif isinstance(node, ast.Import):
+                targets.update(alias.name for alias in node.names)
+        this = module_name(path)
+        graph[this] = {t for t in targets if t.startswith("bundling_pde") and t != this}
+    return graph
+
+
+def circles(graph: dict[str, set[str]]) -> list[list[str]]:
+    """Strongly connected components of more than one module (Tarjan)."""
+    index: dict[str, int] = {}
+    low: dict[str, int] = {}
+    stack: list[str] = []
+    found = []
+
+    def visit(v):
+        index[v] = low[v] = len(index)
+        stack.append(v)
+        for w in graph.get(v, ()):
+            if w not in index:
+                visit(w)
+                low[v] = min(low[v], low[w])
+            elif w in stack:
+                low[v] = min(low[v], index[w])
+        if low[v] == index[v]:
+            component = []
+            while True:
+                w = stack.pop()
+                component.append(w)
+                if w == v:
+                    break
+            if len(component) > 1:
+                found.append(sorted(component))
+
+    for v in sorted(graph):
+        if v not in index:
+            visit(v)
+    return found
+
+
+def test_circle_finder_finds_a_circle():
+    assert circles({"a": {"b"}, "b": {"c"}, "c": {"a"}, "d": {"a"}}) == [["a", "b", "c"]]
+    assert circles({"a": {"b"}, "b": set()}) == []
+
+
+@pytest.mark.parametrize(
+    "inside_functions",
+    [
+        False,
+        pytest.param(
+            True,
+            marks=pytest.mark.xfail(
+                strict=True,
+                reason="io/html_view <-> io/vtk_export import each other inside functions"
+                " (io/ is being untangled in branch i18a; drop this mark when it lands)",
+            ),
+        ),
+    ],
+    ids=["top-level", "inside-functions"],
+)
+def test_no_import_circle(inside_functions):
+    """Within the package, no modules import each other in a circle, and (packages aside)
+    a package's ``__init__`` is not needed by its own modules."""
+    graph = import_graph(inside_functions=inside_functions)
+    graph.pop("bundling_pde")  # the public API imports everything; nothing inside imports it
+    assert not any("bundling_pde" in targets for targets in graph.values())
+    assert circles(graph) == []

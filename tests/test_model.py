@@ -5,7 +5,8 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from bundling_pde.io.run import make_pde, solve_scene
+from bundling_pde.io.run import solve_scene
+from bundling_pde.model.factory import make_pde
 from bundling_pde.model.full import BundlingPDE
 from bundling_pde.model.operators import clamped_free_operators
 from bundling_pde.model.ring import RingPDE, beta_n
@@ -177,31 +178,3 @@ def test_a_subclass_cannot_override_the_bundling_numbers():
         class Wrong(BundlingPDE):  # noqa: F841
             def bundling_numbers(self, t):
                 return np.zeros(3)
-
-
-def _moved():
-    from bundling_pde._compat import MOVED
-
-    return sorted(MOVED.items())
-
-
-@pytest.mark.parametrize("old_name, new_name", _moved())
-def test_moved_module_names_still_import(old_name, new_name):
-    """Every old flat module name imports its new module, with a DeprecationWarning."""
-    import importlib
-    import sys
-
-    module = importlib.import_module(new_name)
-    sys.modules.pop(old_name, None)
-    with pytest.warns(DeprecationWarning, match="moved to"):
-        assert importlib.import_module(old_name) is module
-
-
-def test_old_package_level_names_still_resolve():
-    """``bundling_pde.model`` and ``bundling_pde.analysis`` were modules: their names
-    still import from the packages that took their place."""
-    from bundling_pde.analysis import log_factor, small_bu_x1_polynomial  # noqa: F401
-    from bundling_pde.model import BundlingPDE as Old
-    from bundling_pde.model import make_grid  # noqa: F401
-
-    assert Old is BundlingPDE

@@ -6,8 +6,9 @@ import numpy as np
 import pytest
 
 from bundling_pde.analysis.diagnostics import pair_distances, winding_angle
-from bundling_pde.io.run import make_pde, solve_scene
+from bundling_pde.io.run import solve_scene
 from bundling_pde.io.trackers import WindingTracker
+from bundling_pde.model.factory import make_pde
 from bundling_pde.model.protocols import ProtocolPDE, RotationProtocol
 from bundling_pde.model.scene import Scene
 

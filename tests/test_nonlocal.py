@@ -7,11 +7,11 @@ import pytest
 from conftest import slope
 from scipy.integrate import quad
 
-from bundling_pde import Scene
-from bundling_pde.io.run import make_pde
+from bundling_pde.model.factory import make_pde
 from bundling_pde.model.full import BundlingPDE
 from bundling_pde.model.nonlocal_model import NonlocalPDE, pair_flow
 from bundling_pde.model.operators import clamped_free_operators
+from bundling_pde.model.scene import Scene
 from bundling_pde.numerics.newton import newton_steady_state
 
 

@@ -85,7 +85,7 @@ class _Trajectory:
 
     @property
     def bending_energy(self) -> np.ndarray:
-        from ..model.full import bending_energy
+        from ..model.base import bending_energy
 
         return np.array([bending_energy(p, self.scene.bases) for p in self.positions])
 

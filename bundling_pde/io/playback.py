@@ -32,15 +32,14 @@ import time
 from pathlib import Path
 from typing import Any
 
+import matplotlib.pyplot as plt
 import numpy as np
 
 from ..analysis.diagnostics import classify_regime, min_distance, pair_distances
-from .html_view import plot_run_3d, write_html  # noqa: F401  (interactive 3D view)
 from .plotting import (
     COLORS,
     plot_bending_energy,
     plot_shapes_3d,
-    plt,  # pyplot, after plotting chose the headless backend
     save_figure,
 )
 from .storage import StoredRun, load_run

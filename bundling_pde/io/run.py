@@ -27,7 +27,8 @@ from typing import Any
 import numpy as np
 
 from ..analysis.diagnostics import describe_state, validity
-from ..model.factory import DEFAULT_GRID_POINTS, make_grid, make_pde
+from ..model.base import make_grid
+from ..model.factory import DEFAULT_GRID_POINTS, make_pde
 from ..model.scene import Scene
 from ..numerics import rosenbrock as _solver  # noqa: F401  (registers solver="rosenbrock")
 from ..numerics.interrupt import StepMonitor, StopTracker
