@@ -10,25 +10,13 @@ or :math:`\mathrm{Bu}_k = p` (one filament, the others fixed)
     f_p = f_1 - f_0,
 
 with :math:`f_0, f_1` the right-hand sides at :math:`p = 0` and :math:`p = 1`, and
-the same for the sparse analytic Jacobian :math:`J = \partial_{\mathbf u} f`. A step
-of length :math:`\Delta s` from :math:`(\mathbf u_k, p_k)` with unit tangent
-:math:`\mathbf t_k` predicts :math:`\mathbf z = (\mathbf u_k, p_k) + \Delta s\,
-\mathbf t_k` and corrects with Newton's method on the bordered system
-
-.. math::
-    \begin{bmatrix} J & f_p \\ \mathbf t_{k,u}^\top W & t_{k,p} \end{bmatrix}
-    \begin{bmatrix} \delta \mathbf u \\ \delta p \end{bmatrix}
-    = -\begin{bmatrix} f \\ \mathbf t_k^\top W (\mathbf z - \mathbf z_\mathrm{pred})
-    \end{bmatrix},
-
-where :math:`W = \mathrm{diag}(1/M, \dots, 1/M, 1)` weighs the :math:`M` grid
-unknowns by their mean square, so :math:`\Delta s` is measured in units of Bu. The
-new tangent solves the same bordered matrix with right-hand side :math:`(0, 1)`,
-which keeps its orientation. A fold (saddle-node) is where :math:`t_p` changes sign;
-it is refined by the Illinois variant of regula falsi on :math:`t_p` as a function of
-the arclength :math:`\sigma \in (0, \Delta s)` of the step, each evaluation being one
-corrected point. At the refined fold one eigenvalue of :math:`J` is zero (the tests
-check it).
+the same for the sparse analytic Jacobian :math:`J = \partial_{\mathbf u} f`. The
+family is continued by the generic pseudo-arclength method of
+:mod:`bundling_pde.numerics.continuation` (bordered system, tangent predictor, Newton
+corrector, step control, fold detection and refinement), with the :math:`M` grid
+unknowns weighted by :math:`1/M` (their mean square), so that steps are measured in
+units of Bu. At a refined fold one eigenvalue of :math:`J` is zero (the tests check
+it).
 
 Stability: the leading eigenvalues (largest real part) of :math:`J` at every point,
 dense :func:`numpy.linalg.eigvals` up to :data:`DENSE_EIGEN_LIMIT` unknowns,
@@ -60,12 +48,19 @@ from typing import Any
 
 import numpy as np
 from scipy import sparse
-from scipy.sparse.linalg import eigs, spsolve
+from scipy.sparse.linalg import eigs
 
+from ..model.base import make_grid
 from ..model.factory import DEFAULT_GRID_POINTS, make_pde
-from ..model.full import BundlingPDE, make_grid
+from ..model.full import BundlingPDE
 from ..model.scene import Scene
-from ..numerics.newton import SteadyStateNotFound, newton_solve, residual_target
+from ..numerics.continuation import (
+    ContinuationProblem,
+    Curve,
+    StepControl,
+    continue_curve,
+)
+from ..numerics.newton import newton_solve, residual_target
 from .diagnostics import describe_state, validity
 
 _logger = logging.getLogger(__name__)
@@ -197,70 +192,16 @@ class BundlingFamily:
         )
         return u, iterations
 
-    def _bordered(self, u, p, t):
-        m = self.size
-        w = np.r_[t[:m] / m, t[m]]
-        jac = self.jacobian(u, p)
-        fp = self.derivative_p(u)
-        mat = sparse.bmat([[jac, fp[:, None]], [w[None, :m], w[m:][None, :]]])
-        return sparse.csc_matrix(mat), w
-
-    def tangent(self, u, p, t_prev) -> np.ndarray:
-        """Unit tangent at a point, oriented along `t_prev`."""
-        mat, _ = self._bordered(u, p, t_prev)
-        rhs = np.zeros(self.size + 1)
-        rhs[-1] = 1.0
-        t = spsolve(mat, rhs)
-        return t / self.norm(t)
-
-    def dot(self, a: np.ndarray, b: np.ndarray) -> float:
-        """Weighted inner product :math:`a_u \\cdot b_u / M + a_p b_p`."""
-        return float(np.dot(a[:-1], b[:-1]) / self.size + a[-1] * b[-1])
-
-    def norm(self, z: np.ndarray) -> float:
-        """Weighted norm :math:`\\sqrt{|z_u|^2/M + z_p^2}`."""
-        return math.sqrt(self.dot(z, z))
-
-    def correct(
-        self,
-        z_pred: np.ndarray,
-        t: np.ndarray,
-        *,
-        tol: float = 1e-8,
-        xtol: float = 1e-7,
-        max_iter: int = 10,
-    ) -> tuple[np.ndarray, int]:
-        """Newton on the bordered system in the hyperplane through `z_pred` normal to
-        `t`, until the residual is below `tol` or the update below `xtol` (relative)
-        with the residual below the round-off floor (see :meth:`tolerance`).
-
-        Raises:
-            SteadyStateNotFound: if it does not converge
-        """
-        m = self.size
-        z = z_pred.copy()
-        w = np.r_[t[:m] / m, t[m]]
-        for it in range(1, max_iter + 1):
-            u, p = z[:m], z[m]
-            f = self.residual(u, p)
-            if not np.all(np.isfinite(f)):
-                break
-            g = float(np.dot(w, z - z_pred))
-            if np.abs(f).max() < tol and abs(g) < 1e-12:
-                return z, it - 1
-            mat, _ = self._bordered(u, p, t)
-            delta = spsolve(mat, -np.r_[f, g])
-            if not np.all(np.isfinite(delta)):
-                break
-            z = z + delta
-            step = self.norm(delta)
-            if step < xtol * (1 + self.norm(z)):
-                f = self.residual(z[:m], z[m])
-                if np.abs(f).max() < self.tolerance(z[:m], tol):
-                    return z, it
-            if step > 0.5 * max(self.norm(z_pred - z), 1e-3) + 1.0:
-                break  # diverging
-        raise SteadyStateNotFound("corrector did not converge")
+    @property
+    def problem(self) -> ContinuationProblem:
+        """The family as a :class:`~bundling_pde.numerics.continuation.ContinuationProblem`."""
+        return ContinuationProblem(
+            residual=self.residual,
+            jacobian=self.jacobian,
+            derivative_p=lambda u, p: self.derivative_p(u),
+            weight=1.0 / self.size,
+            target=self.tolerance,
+        )
 
 
 def leading_eigenvalues(jac, k: int = 4) -> np.ndarray:
@@ -387,36 +328,19 @@ def _eigen(fam: BundlingFamily, u, p, k, full_spectrum):
 
 
 @dataclass(frozen=True)
-class ContinuationSettings:
-    """Step control and stopping rules of :func:`continue_branch`.
+class ContinuationSettings(StepControl):
+    """Step control and stopping rules of :func:`continue_branch`: the fields of
+    :class:`~bundling_pde.numerics.continuation.StepControl` (`step`, `step_min`,
+    `step_max`, `max_steps`, `max_turn`, `max_folds`, `tol`; steps in units of Bu)
+    and
 
     Attributes:
-        step, step_min, step_max (float): arclength steps (units of Bu)
-        max_steps (int): largest number of continuation steps
-        max_turn (float): a step is halved when the tangent turns by more than this
-            angle (radians) or the corrector moves farther than `max_turn` times the
-            step from the prediction; this keeps the branch from jumping to another
-        max_folds (int or None): stop after this many folds
-        tol (float): residual target max |f| (raised to the round-off floor)
         num_eigenvalues (int): leading eigenvalues stored per point
         full_spectrum (bool): eigenvalues of the full PDE for a reduced ring
     """
 
-    step: float = 0.05
-    step_min: float = 1e-5
-    step_max: float = 1.0
-    max_steps: int = 2000
-    max_turn: float = 0.3
-    max_folds: int | None = None
-    tol: float = 1e-8
     num_eigenvalues: int = 4
     full_spectrum: bool = False
-
-    def __post_init__(self):
-        if not math.isfinite(self.step):
-            raise ValueError(f"step must be finite, got {self.step}")
-        if not 0 < self.step_min <= self.step <= self.step_max:
-            raise ValueError("steps must satisfy 0 < step_min <= step <= step_max")
 
 
 _FAMILY_OPTIONS = ("filament", "grid_points", "reduce")
@@ -462,144 +386,39 @@ def continue_branch(
     if bu_min is None:
         bu_min = bu_start / 2 if bu_start > 0 else bu_start - 1.0
     fam = BundlingFamily(scene, **family_options)
-    return _Continuation(fam, settings, (bu_min, bu_max)).run(bu_start, state)
+    u0 = fam.straight() if state is None else np.asarray(state, float).reshape(-1)
+    _logger.info("continuing from Bu = %g on %d unknowns", bu_start, fam.size)
+    curve = continue_curve(
+        fam.problem, u0, bu_start, (bu_min, bu_max), settings=settings, name="Bu"
+    )
+    return _branch(fam, curve, settings)
 
 
-class _Continuation:
-    """The predictor-corrector loop of :func:`continue_branch`, step by step."""
-
-    def __init__(self, fam: BundlingFamily, settings: ContinuationSettings, bounds):
-        self.fam = fam
-        self.settings = settings
-        self.bu_min, self.bu_max = bounds
-        self.branch = Branch(fam)
-        self.m = fam.size
-
-    def record(self, z: np.ndarray) -> None:
-        """Add the point `z` = (u, p) and its leading eigenvalues to the branch."""
-        m, cfg = self.m, self.settings
-        self.branch.bu.append(float(z[m]))
-        self.branch.states.append(z[:m].copy())
-        self.branch.eigenvalues.append(
-            _eigen(self.fam, z[:m], z[m], cfg.num_eigenvalues, cfg.full_spectrum)
-        )
-
-    def run(self, bu_start: float, state) -> Branch:
-        """Newton at `bu_start`, then steps until a stopping rule ends the branch."""
-        fam, m, cfg = self.fam, self.m, self.settings
-        u0 = fam.straight() if state is None else np.asarray(state, float).reshape(-1)
-        u, _ = fam.newton(u0, bu_start, tol=cfg.tol)
-        _logger.info("continuing from Bu = %g on %d unknowns", bu_start, m)
-        z = np.r_[u, bu_start]
-        t = fam.tangent(u, bu_start, np.r_[np.zeros(m), 1.0])
-        self.record(z)
-        ds = cfg.step
-        for _ in range(cfg.max_steps):
-            step = self.step(z, t, ds)
-            if step is None:  # no acceptable point: halve the step
-                ds /= 2
-                if ds < cfg.step_min:
-                    self.branch.stop_reason = f"step below step_min at Bu = {z[m]:.6g}"
-                    return self.branch
-                continue
-            z_new, t_new, iters = step
-            if not self.bu_min <= z_new[m] <= self.bu_max:
-                self.finish(z, z_new)
-                return self.branch
-            self.check_fold(z, t, ds, t_new)
-            z, t = z_new, t_new
-            self.record(z)
-            if cfg.max_folds is not None and len(self.branch.folds) >= cfg.max_folds:
-                self.branch.stop_reason = f"{cfg.max_folds} fold(s) found"
-                return self.branch
-            ds = self.next_step(ds, iters)
-        self.branch.stop_reason = f"max_steps = {cfg.max_steps} reached"
-        return self.branch
-
-    def step(self, z, t, ds):
-        """Predict along `t` by `ds` and correct: (z_new, t_new, iterations), or None
-        when the corrector fails or the step turned too much (a possible jump to
-        another branch)."""
-        fam, m, cfg = self.fam, self.m, self.settings
-        try:
-            z_new, iters = fam.correct(z + ds * t, t, tol=cfg.tol)
-            t_new = fam.tangent(z_new[:m], z_new[m], t)
-        except SteadyStateNotFound:
-            return None
-        jumped = (
-            fam.dot(t, t_new) < math.cos(cfg.max_turn)
-            or fam.norm(z_new - z - ds * t) > cfg.max_turn * ds
-        )
-        if ds > cfg.step_min and jumped:
-            return None
-        return z_new, t_new, iters
-
-    def finish(self, z, z_new) -> None:
-        """The step left [bu_min, bu_max]: end with a point exactly on the bound."""
-        fam, m = self.fam, self.m
-        target = self.bu_max if z_new[m] > self.bu_max else self.bu_min
-        frac = (target - z[m]) / (z_new[m] - z[m])
-        try:
-            u_end, _ = fam.newton(z[:m] + frac * (z_new[:m] - z[:m]), target)
-            self.record(np.r_[u_end, target])
-        except SteadyStateNotFound:
-            pass
-        self.branch.stop_reason = f"reached Bu = {target:g}"
-
-    def check_fold(self, z, t, ds, t_new) -> None:
-        """A sign change of the tangent's p-component within the step is a fold."""
-        m = self.m
-        if t[m] == 0 or np.sign(t_new[m]) == np.sign(t[m]):
-            return
-        fold = _refine_fold(self.fam, z, t, ds, t_new[m], tol=self.settings.tol)
-        if fold is not None:
-            fold.index = len(self.branch.bu) - 1
-            self.branch.folds.append(fold)
-            _logger.info("fold at Bu = %.6g", fold.bu)
-
-    def next_step(self, ds: float, iters: int) -> float:
-        """Grow the step after an easy correction, shrink it after a hard one."""
-        factor = 1.5 if iters <= 3 else 1.0 if iters <= 5 else 0.5
-        return min(self.settings.step_max, ds * factor)
+def _branch(
+    fam: BundlingFamily, curve: Curve, settings: ContinuationSettings
+) -> Branch:
+    """The continued curve as a :class:`Branch`: eigenvalues per point, folds."""
+    m, k = fam.size, settings.num_eigenvalues
+    branch = Branch(fam, stop_reason=curve.stop_reason)
+    for z in curve.points:
+        branch.bu.append(float(z[m]))
+        branch.states.append(z[:m].copy())
+        branch.eigenvalues.append(_eigen(fam, z[:m], z[m], k, settings.full_spectrum))
+    for index, z in curve.folds:
+        branch.folds.append(_fold(fam, z, index))
+    return branch
 
 
-def _refine_fold(fam, z, t, ds, tp_end, *, tol, max_iter: int = 40):
-    """Illinois regula falsi on the tangent's p-component over the step arclength."""
+def _fold(fam: BundlingFamily, z: np.ndarray, index: int) -> Fold:
+    """The refined fold point `z` = (u, p) with its eigenvalue nearest zero."""
     m = fam.size
-    a, fa = 0.0, float(t[m])
-    b, fb = ds, float(tp_end)
-    side = 0
-    best = None
-    for _ in range(max_iter):
-        c = (a * fb - b * fa) / (fb - fa)
-        try:
-            zc, _ = fam.correct(z + c * t, t, tol=tol)
-            fc = float(fam.tangent(zc[:m], zc[m], t)[m])
-        except SteadyStateNotFound:
-            break
-        best = zc
-        if abs(fc) < 1e-10 or abs(b - a) < 1e-12 * ds:
-            break
-        if np.sign(fc) == np.sign(fb):
-            b, fb = c, fc
-            if side == -1:
-                fa /= 2
-            side = -1
-        else:
-            a, fa = c, fc
-            if side == 1:
-                fb /= 2
-            side = 1
-    if best is None:
-        return None
-    u, p = best[:m], float(best[m])
+    u, p = z[:m], float(z[m])
     vals = leading_eigenvalues(fam.jacobian(u, p), 8)
-    ev = complex(vals[np.argmin(np.abs(vals))])
     return Fold(
         bu=p,
         bundling_numbers=[float(b) for b in fam.bundling_numbers(p)],
         bending_energy=[float(e) for e in fam.eq1.bending_energy(fam.state(u))],
         state=u.copy(),
-        eigenvalue=ev,
-        index=-1,
+        eigenvalue=complex(vals[np.argmin(np.abs(vals))]),
+        index=index,
     )

@@ -58,6 +58,7 @@ def newton_solve(
     xtol: float | None = None,
     max_iter: int = 50,
     max_halvings: int = 30,
+    accept: Callable[[np.ndarray, np.ndarray, float], bool] | None = None,
     context: str = "",
 ) -> tuple[np.ndarray, float, int]:
     r"""Newton's method with backtracking on :math:`f(\mathbf y) = 0`.
@@ -74,7 +75,12 @@ def newton_solve(
             a number iterates on until the update is below `xtol` times the size of
             the state (then the residual must be below `target`)
         max_iter (int): iterations before giving up
-        max_halvings (int): backtracking halvings per iteration
+        max_halvings (int): backtracking halvings per iteration; 0 takes every full
+            Newton step (a corrector close to its solution, whose residual may grow
+            before it converges)
+        accept: ``accept(y, delta, residual)`` after each step ``y = y_old + delta``:
+            True stops with `y` as converged (e.g. an update at round-off with the
+            residual at its round-off floor, above `target`)
         context (str): appended to error messages (e.g. " at Bu = 2")
 
     Returns:
@@ -94,21 +100,16 @@ def newton_solve(
             raise SteadyStateNotFound(f"singular Jacobian at iteration {it}{context}")
         if xtol is not None and np.abs(delta).max() < xtol * max(1.0, np.abs(y).max()):
             break  # converged: the Newton update is at round-off
-        lam = 1.0
-        for _ in range(max_halvings):
-            y_try = y + lam * delta
-            f_try = residual(y_try)
-            res_try = float(np.abs(f_try).max())
-            if np.isfinite(res_try) and res_try < res:
-                break
-            lam /= 2
-        else:
+        step = _line_search(residual, y, delta, res, max_halvings)
+        if step is None:
             if res < target:
                 break  # at the round-off floor of the residual
             raise SteadyStateNotFound(
                 f"no decrease of the residual ({res:.3g}) at iteration {it}{context}"
             )
-        y, f, res = y_try, f_try, res_try
+        if accept is not None and accept(step[0], step[0] - y, step[2]):
+            return step[0], step[2], it
+        y, f, res = step
     else:
         if xtol is not None or res >= target:
             raise SteadyStateNotFound(
@@ -121,6 +122,25 @@ def newton_solve(
             f"converged to a residual {res:.3g} above {target:.3g}{context}"
         )
     return y, res, it
+
+
+def _line_search(residual, y, delta, res, max_halvings):
+    """(y, f, max|f|) of the first of the steps `delta`, `delta/2`, ... (at most
+    `max_halvings` of them) that decreases the residual `res`, or None; with
+    `max_halvings` = 0 the full step whenever its residual is finite."""
+    if max_halvings == 0:
+        f_try = residual(y + delta)
+        res_try = float(np.abs(f_try).max())
+        return (y + delta, f_try, res_try) if np.isfinite(res_try) else None
+    lam = 1.0
+    for _ in range(max_halvings):
+        y_try = y + lam * delta
+        f_try = residual(y_try)
+        res_try = float(np.abs(f_try).max())
+        if np.isfinite(res_try) and res_try < res:
+            return y_try, f_try, res_try
+        lam /= 2
+    return None
 
 
 def newton_steady_state(
