@@ -13,7 +13,7 @@ from pathlib import Path
 import matplotlib.pyplot as plt
 import numpy as np
 
-from bundling_pde.analysis.asymptotics import (
+from bundling_pde.analysis.tip_model import (
     tip_model_bundling_number,
     tip_model_critical,
 )

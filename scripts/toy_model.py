@@ -4,11 +4,11 @@ cylinders.
 Cylinder 1 is tethered elastically to (0, -1/2), cylinder 2 sits at (-x, -y) by
 symmetry; each is pulled back by the spring, -(x, y + 1/2), and swept round by the
 other's rotlet, B/d^2 (-y, x), with d = 2 sqrt(x^2 + y^2)
-(:func:`bundling_pde.analysis.asymptotics.toy_model_rate`). (a) The geometry and the force balance
+(:func:`bundling_pde.analysis.toy_model.toy_model_rate`). (a) The geometry and the force balance
 at a steady state (B = 0.4, stable branch), with trajectories from the rest position
 for B = 0.3, 0.45 (steady) and 0.55 (collapse, no steady state). (b) The balance
 B = d sqrt(1 - d^2) of the steady states against d: stable for d > 1/sqrt 2, unstable
-below, maximum B = 1/2 at d = 1/sqrt 2 (:data:`~bundling_pde.analysis.asymptotics.TOY_MODEL_CRITICAL_B`).
+below, maximum B = 1/2 at d = 1/sqrt 2 (:data:`~bundling_pde.analysis.toy_model.TOY_MODEL_CRITICAL_B`).
 Writes ``output/toy_model.png``.
 
 Run: ``python scripts/toy_model.py``
@@ -21,7 +21,7 @@ from pathlib import Path
 import matplotlib.pyplot as plt
 import numpy as np
 
-from bundling_pde.analysis.asymptotics import (
+from bundling_pde.analysis.toy_model import (
     TOY_MODEL_CRITICAL_B,
     TOY_MODEL_CRITICAL_DISTANCE,
     toy_model_rate,

@@ -9,8 +9,6 @@ import pytest
 from numpy.polynomial import Polynomial
 
 from bundling_pde.analysis.asymptotics import (
-    TOY_MODEL_CRITICAL_B,
-    TOY_MODEL_CRITICAL_DISTANCE,
     bundling_instability_estimate,
     log_factor,
     small_bu_coefficient,
@@ -20,11 +18,17 @@ from bundling_pde.analysis.asymptotics import (
     small_bu_x1_polynomial,
     small_bu_y2,
     small_bu_y2_polynomial,
+)
+from bundling_pde.analysis.tip_model import (
     tip_model_bundling_number,
     tip_model_critical,
     tip_model_distance,
     tip_model_x,
     tip_stiffnesses,
+)
+from bundling_pde.analysis.toy_model import (
+    TOY_MODEL_CRITICAL_B,
+    TOY_MODEL_CRITICAL_DISTANCE,
     toy_model_rate,
     toy_model_steady_states,
     toy_model_trajectory,
