@@ -20,7 +20,8 @@ import numpy as np
 from bundling_pde.io.plotting import plot_bending_energy, save_figure
 from bundling_pde.io.run import solve_scene
 from bundling_pde.io.trackers import WindingTracker
-from bundling_pde.model.protocols import ProtocolPDE, RotationProtocol
+from bundling_pde.model.full import BundlingPDE
+from bundling_pde.model.protocols import RotationProtocol
 from bundling_pde.model.scene import Scene
 
 OUT = Path(__file__).parents[1] / "output"
@@ -48,7 +49,7 @@ def main(
         tumble_time=tumble_time,
         cycles=cycles,
     )
-    eq = ProtocolPDE(scene, protocol)
+    eq = BundlingPDE(scene, protocol=protocol)
     tracker = WindingTracker(eq, 0.005)
     t_end = cycles * (run_time + tumble_time) + run_time
     run = solve_scene(

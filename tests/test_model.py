@@ -146,12 +146,12 @@ def test_reduced_ring_solve_equals_full_solve(num):
 def test_time_dependence_reaches_every_path(rng):
     """A protocol's Bu(t) is seen by the numpy rate, the compiled rate and the
     Jacobian alike: in the tumble the rotlet of the reversed filament flips."""
-    from bundling_pde.model.protocols import ProtocolPDE, RotationProtocol
+    from bundling_pde.model.protocols import RotationProtocol
 
     prot = RotationProtocol.run_and_tumble(
         [30, 20, -10], reversed_filaments=[0], run_time=0.5, tumble_time=0.2, cycles=1
     )
-    eq = ProtocolPDE(ASYMMETRIC, prot)
+    eq = BundlingPDE(ASYMMETRIC, protocol=prot)
     assert eq.explicit_time_dependence
     state = perturbed(eq, 24, rng)
     compiled = eq.make_pde_rhs(state, backend="numba")

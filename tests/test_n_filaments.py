@@ -9,7 +9,8 @@ from bundling_pde.analysis.diagnostics import pair_distances, winding_angle
 from bundling_pde.io.run import solve_scene
 from bundling_pde.io.trackers import WindingTracker
 from bundling_pde.model.factory import make_pde
-from bundling_pde.model.protocols import ProtocolPDE, RotationProtocol
+from bundling_pde.model.full import BundlingPDE
+from bundling_pde.model.protocols import RotationProtocol
 from bundling_pde.model.scene import Scene
 
 
@@ -29,7 +30,7 @@ def test_protocol_is_piecewise_constant_and_validated():
             [1], reversed_filaments=[0], run_time=1, tumble_time=1, cycles=0
         )
     with pytest.raises(ValueError, match="protocol drives"):
-        ProtocolPDE(Scene.ring(3, 1.0), prot)
+        BundlingPDE(Scene.ring(3, 1.0), protocol=prot)
 
 
 def winding_record(eq, scene, t_end, pairs, n=48, state=None):
@@ -54,7 +55,7 @@ def test_run_and_tumble_bundles_and_unbundles_repeatedly():
     prot = RotationProtocol.run_and_tumble(
         [50, 50], reversed_filaments=[0], run_time=0.5, tumble_time=0.1, cycles=1
     )
-    eq = ProtocolPDE(scene, prot)
+    eq = BundlingPDE(scene, protocol=prot)
     rec = winding_record(eq, scene, 1.1, [(0, 1)], n=48)
     for t_end_of_phase, bundled in [(0.5, True), (0.6, False), (1.1, True)]:
         w = rec[np.argmin(np.abs(rec[:, 0] - t_end_of_phase)), 1]

@@ -2,23 +2,22 @@ r"""Time-dependent rotation: each filament's Bundling number as a function of ti
 
 Bacteria tumble by reversing one or more motors for a short time and then return to
 the run. With :class:`RotationProtocol` every filament's :math:`\mathrm{Bu}_j(t)` is
-a piecewise-constant function of time, and :class:`ProtocolPDE` solves the full
-equation of :mod:`bundling_pde.model.full` with those values, so repeated bundling and
-unbundling cycles run in one py-pde solve (on either backend; the rate depends on
-time explicitly).
+a piecewise-constant function of time; ``BundlingPDE(scene, protocol=protocol)``
+solves the full equation of :mod:`bundling_pde.model.full` with those values (the
+numpy rate, the Jacobian and the compiled rate all evaluate the protocol at time t),
+so repeated bundling and unbundling cycles run in one py-pde solve.
 
 Example (two filaments, one reverses for 0.2 of every 1.5 time units)::
 
     protocol = RotationProtocol.run_and_tumble(
         [50, 50], reversed_filaments=[0], run_time=1.3, tumble_time=0.2, cycles=3
     )
-    eq = ProtocolPDE(Scene.two_filaments(50), protocol)
+    eq = BundlingPDE(Scene.two_filaments(50), protocol=protocol)
 
 .. autosummary::
    :nosignatures:
 
    RotationProtocol
-   ProtocolPDE
 """
 
 from __future__ import annotations
@@ -26,9 +25,6 @@ from __future__ import annotations
 from collections.abc import Sequence
 
 import numpy as np
-
-from .full import BundlingPDE
-from .scene import Scene
 
 
 class RotationProtocol:
@@ -106,24 +102,3 @@ class RotationProtocol:
             times += [start, start + tumble_time]
             values += [tumble, run]
         return cls(times, np.array(values))
-
-
-class ProtocolPDE(BundlingPDE):
-    """The full bundling equation with Bundling numbers following a protocol.
-
-    The same as ``BundlingPDE(scene, protocol=protocol)``: the numpy rate, the
-    Jacobian and the compiled rate all evaluate the protocol at time t.
-
-    Args:
-        scene (:class:`~bundling_pde.model.scene.Scene`): bases and parameters (its own
-            Bundling numbers are replaced by the protocol's)
-        protocol (:class:`RotationProtocol`): Bu of every filament over time
-    """
-
-    def __init__(self, scene: Scene, protocol: RotationProtocol):
-        if protocol.num_filaments != scene.num_filaments:
-            raise ValueError(
-                f"protocol drives {protocol.num_filaments} filaments, the scene has "
-                f"{scene.num_filaments}"
-            )
-        super().__init__(scene, protocol=protocol)
