@@ -75,8 +75,15 @@ def defined_names(path: Path) -> set[str]:
             if isinstance(node, ast.FunctionDef | ast.AsyncFunctionDef | ast.ClassDef):
                 names.add(node.name)
             elif isinstance(node, ast.Assign | ast.AnnAssign | ast.AugAssign):
-                targets = node.targets if isinstance(node, ast.Assign) else [node.target]
-                names.update(n.id for t in targets for n in ast.walk(t) if isinstance(n, ast.Name))
+                targets = (
+                    node.targets if isinstance(node, ast.Assign) else [node.target]
+                )
+                names.update(
+                    n.id
+                    for t in targets
+                    for n in ast.walk(t)
+                    if isinstance(n, ast.Name)
+                )
             elif isinstance(node, ast.If | ast.Try | ast.With):
                 visit(node.body)
                 visit(getattr(node, "orelse", []))
@@ -140,6 +147,23 @@ def test_every_name_is_imported_from_the_module_that_defines_it():
             elif name and name not in defined_names(file):
                 if module_file(f"{module}.{name}") is None:
                     wrong.append(f"{where}: {module} does not define {name}")
+    assert wrong == []
+
+
+def test_no_module_lists_names_it_does_not_define():
+    """An ``__all__`` below the package's own lists only the module's own names."""
+    wrong = []
+    for path in sorted(PACKAGE.rglob("*.py")):
+        if path == PACKAGE / "__init__.py":
+            continue
+        tree = ast.parse(path.read_text())
+        for node in tree.body:
+            targets = node.targets if isinstance(node, ast.Assign) else []
+            if any(isinstance(t, ast.Name) and t.id == "__all__" for t in targets):
+                listed = {elt.value for elt in node.value.elts}
+                foreign = listed - defined_names(path)
+                if foreign:
+                    wrong.append(f"{path.relative_to(ROOT)}: {sorted(foreign)}")
     assert wrong == []
 
 
@@ -214,7 +238,9 @@ def circles(graph: dict[str, set[str]]) -> list[list[str]]:
 
 
 def test_circle_finder_finds_a_circle():
-    assert circles({"a": {"b"}, "b": {"c"}, "c": {"a"}, "d": {"a"}}) == [["a", "b", "c"]]
+    assert circles({"a": {"b"}, "b": {"c"}, "c": {"a"}, "d": {"a"}}) == [
+        ["a", "b", "c"]
+    ]
     assert circles({"a": {"b"}, "b": set()}) == []
 
 
@@ -237,6 +263,7 @@ def test_no_import_circle(inside_functions):
     """Within the package, no modules import each other in a circle, and (packages aside)
     a package's ``__init__`` is not needed by its own modules."""
     graph = import_graph(inside_functions=inside_functions)
-    graph.pop("bundling_pde")  # the public API imports everything; nothing inside imports it
+    # the public API imports everything; nothing inside the package imports it
+    graph.pop("bundling_pde")
     assert not any("bundling_pde" in targets for targets in graph.values())
     assert circles(graph) == []

@@ -17,18 +17,10 @@ from __future__ import annotations
 
 import numpy as np
 
-from .base import FilamentPDE, make_grid, straight_state
+from .base import FilamentPDE
 from .full import BundlingPDE
 from .ring import RingPDE
 from .scene import Scene
-
-__all__ = [
-    "DEFAULT_GRID_POINTS",
-    "FilamentPDE",
-    "make_grid",
-    "make_pde",
-    "straight_state",
-]
 
 DEFAULT_GRID_POINTS = 128
 """int: default number of grid points along the arclength"""

@@ -33,11 +33,9 @@ from scipy import sparse
 
 from ..numerics.assembly import PatternAssembler
 from . import interactions as ia
-from .base import FilamentPDE, bending_energy, make_grid, straight_state
+from .base import FilamentPDE
 from .operators import clamped_free_operators
 from .scene import Scene
-
-__all__ = ["BundlingPDE", "bending_energy", "make_grid", "straight_state"]
 
 
 class BundlingPDE(FilamentPDE):
