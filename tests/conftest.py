@@ -1,10 +1,16 @@
-"""Shared fixtures: a random generator, a log-log slope helper, figure clean-up, and
-py-pde's ``slow`` marker convention (``--runslow`` runs the tests marked slow)."""
+"""Shared fixtures: a random generator, a log-log slope helper, the repository root,
+figure clean-up, and py-pde's ``slow`` marker convention (``--runslow`` runs the tests
+marked slow)."""
 
 from __future__ import annotations
 
+from pathlib import Path
+
 import numpy as np
 import pytest
+
+ROOT = Path(__file__).parents[1]
+"""Path: the repository (scenes/, scripts/, bundling_pde/), wherever a test module sits"""
 
 
 def pytest_addoption(parser):

@@ -5,15 +5,15 @@ from __future__ import annotations
 import json
 import subprocess
 import sys
-from pathlib import Path
 
 import numpy as np
 import pytest
+from conftest import ROOT
 
 from bundling_pde.cli import main
 from bundling_pde.io.storage import load_run
 
-SCENE = Path(__file__).parents[1] / "scenes" / "two_filaments.toml"
+SCENE = ROOT / "scenes" / "two_filaments.toml"
 KEYS = {"tip", "bending_energy", "min_distance", "regime", "residual", "grid_points"}
 
 

@@ -3,10 +3,10 @@
 from __future__ import annotations
 
 import json
-from pathlib import Path
 
 import numpy as np
 import pytest
+from conftest import ROOT
 
 from bundling_pde.analysis.continuation import (
     BundlingFamily,
@@ -16,7 +16,7 @@ from bundling_pde.analysis.continuation import (
 from bundling_pde.cli import main
 from bundling_pde.model.scene import Scene
 
-SCENE = Path(__file__).parents[1] / "scenes" / "two_filaments.toml"
+SCENE = ROOT / "scenes" / "two_filaments.toml"
 
 
 @pytest.fixture(scope="module")

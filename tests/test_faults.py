@@ -21,6 +21,7 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+from conftest import ROOT
 
 from bundling_pde import cli
 from bundling_pde.io.run import MAX_GRID_POINTS, solve_scene, steady_state
@@ -28,7 +29,6 @@ from bundling_pde.io.storage import load_run
 from bundling_pde.model.operators import clamped_free_operators
 from bundling_pde.model.scene import Scene
 
-ROOT = Path(__file__).parents[1]
 SCENE = ROOT / "scenes" / "two_filaments.toml"
 ENV = os.environ | {"PYTHONPATH": str(ROOT)}
 LONG_RUN = ["--bu", "60", "--t-end", "50", "--interval", "0.01"]

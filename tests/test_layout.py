@@ -8,8 +8,8 @@ import ast
 from pathlib import Path
 
 import pytest
+from conftest import ROOT
 
-ROOT = Path(__file__).parents[1]
 PACKAGE = ROOT / "bundling_pde"
 BELOW = {
     "numerics": set(),

@@ -9,6 +9,7 @@ from pathlib import Path
 import h5py
 import numpy as np
 import pytest
+from conftest import ROOT
 
 from bundling_pde.cli import main
 from bundling_pde.io import playback
@@ -16,7 +17,7 @@ from bundling_pde.io.run import solve_scene
 from bundling_pde.io.storage import load_run
 from bundling_pde.model.scene import Scene
 
-SCENE = Path(__file__).parents[1] / "scenes" / "two_filaments.toml"
+SCENE = ROOT / "scenes" / "two_filaments.toml"
 PNG = b"\x89PNG\r\n\x1a\n"
 
 

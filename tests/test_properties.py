@@ -10,10 +10,10 @@ import io
 import json
 import math
 from contextlib import redirect_stderr, redirect_stdout
-from pathlib import Path
 
 import numpy as np
 import pytest
+from conftest import ROOT
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
@@ -158,7 +158,7 @@ def test_filament_tables_name_their_key(filaments):
         assert all("bu" in f and "base" in f for f in filaments)
 
 
-SCENE_TEXT = (Path(__file__).parents[1] / "scenes" / "two_filaments.toml").read_text()
+SCENE_TEXT = (ROOT / "scenes" / "two_filaments.toml").read_text()
 TOKENS = [
     "nan", "inf", "-inf", "-1", "0", "1e400", "1e-300", "'x'", '"30"', "[1]",
     "[0, 0]", "[0.0, 0.5, 1.0]", "true", "{}", "{ q = 4 }", "[[1, 2]]", "2024-01-01",

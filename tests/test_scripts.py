@@ -19,8 +19,9 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+from conftest import ROOT
 
-SCRIPTS = Path(__file__).parents[1] / "scripts"
+SCRIPTS = ROOT / "scripts"
 TESTED_ELSEWHERE: dict[str, str] = {}  # scripts whose run is checked in another test
 CALLS: dict[str, dict] = {}  # QUICK of scripts that do not define it yet
 
