@@ -238,12 +238,14 @@ def test_toy_model_integration_converges(B):
 
 @pytest.mark.parametrize("B", [0.51, 0.6, 1.0])
 def test_toy_model_integration_collapses(B):
-    """Above B = 1/2 there is no steady state and the distance falls to zero."""
-    res = toy_model_trajectory(B, t_final=200, d_min=1e-2)
+    """Above B = 1/2 there is no steady state and the distance falls to zero (here
+    to d = 0.05, a fourteenth of the critical distance; closer, the pair spins at
+    B/d^2 and the integration only takes longer)."""
+    res = toy_model_trajectory(B, t_final=200, d_min=5e-2)
     assert res.status == 1  # stopped by the collapse event
     assert len(res.t_events[0]) == 1
     d_event = 2 * np.hypot(*res.y_events[0][0])
-    assert d_event == pytest.approx(1e-2, rel=1e-6)
+    assert d_event == pytest.approx(5e-2, rel=1e-6)
 
 
 @pytest.mark.parametrize("eps_a, eps_h", EPS_VALUES)

@@ -5,6 +5,7 @@ no modules import each other in a circle (docs/architecture.md)."""
 from __future__ import annotations
 
 import ast
+import functools
 from pathlib import Path
 
 import pytest
@@ -22,7 +23,7 @@ BELOW = {
 def imports(path: Path) -> list[tuple[int, str]]:
     """(level, module) of every ``from ... import`` and ``import`` in a file."""
     found = []
-    for node in ast.walk(ast.parse(path.read_text())):
+    for node in ast.walk(parsed(path)):
         if isinstance(node, ast.ImportFrom):
             found.append((node.level, node.module or ""))
         elif isinstance(node, ast.Import):
@@ -66,6 +67,13 @@ def module_file(name: str) -> Path | None:
     return None
 
 
+@functools.cache
+def parsed(path: Path) -> ast.Module:
+    """The syntax tree of a file (parsed once per session)."""
+    return ast.parse(path.read_text())
+
+
+@functools.cache
 def defined_names(path: Path) -> set[str]:
     """Names a module binds itself at its top level (def, class, assignment), not by import."""
     names: set[str] = set()
@@ -91,7 +99,7 @@ def defined_names(path: Path) -> set[str]:
                 for handler in getattr(node, "handlers", []):
                     visit(handler.body)
 
-    visit(ast.parse(path.read_text()).body)
+    visit(parsed(path).body)
     return names
 
 
@@ -112,7 +120,7 @@ def package_imports(path: Path) -> list[tuple[int, str, str]]:
     ``import bundling_pde.x`` gives name ``""``; names imported inside functions count.
     """
     found = []
-    for node in ast.walk(ast.parse(path.read_text())):
+    for node in ast.walk(parsed(path)):
         if isinstance(node, ast.ImportFrom):
             module = imported_from(path, node)
             if module.split(".")[0] == "bundling_pde":
@@ -156,8 +164,7 @@ def test_no_module_lists_names_it_does_not_define():
     for path in sorted(PACKAGE.rglob("*.py")):
         if path == PACKAGE / "__init__.py":
             continue
-        tree = ast.parse(path.read_text())
-        for node in tree.body:
+        for node in parsed(path).body:
             targets = node.targets if isinstance(node, ast.Assign) else []
             if any(isinstance(t, ast.Name) and t.id == "__all__" for t in targets):
                 listed = {elt.value for elt in node.value.elts}
@@ -189,7 +196,7 @@ def import_graph(*, inside_functions: bool) -> dict[str, set[str]]:
     """Module -> package modules it imports (at its top level, or anywhere)."""
     graph: dict[str, set[str]] = {}
     for path in sorted(PACKAGE.rglob("*.py")):
-        tree = ast.parse(path.read_text())
+        tree = parsed(path)
         nodes = ast.walk(tree) if inside_functions else iter(tree.body)
         targets = set()
         for node in nodes:
