@@ -1,1 +1,1 @@
-"""Numerics that know nothing about filaments: the Rosenbrock-W solver, the factorisation of shifted Jacobians, sparse assembly, Newton's method."""
+"""Numerics that know nothing about filaments: the Rosenbrock-W solver and the CVODE adapter, the factorisation of shifted Jacobians, sparse assembly, Newton's method, pseudo-arclength continuation over callables, the step monitor."""
