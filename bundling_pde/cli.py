@@ -98,6 +98,19 @@ def build_parser() -> argparse.ArgumentParser:
             default=None,
             help=bu_help or "set every filament's Bundling number to this value",
         )
+        p.add_argument(
+            "--error",
+            action="store_true",
+            help="estimate the error of every reported number (grid, time, model): "
+            'solves again on a second grid (JSON block "error")',
+        )
+        p.add_argument(
+            "--error-grids",
+            type=int,
+            choices=(2, 3),
+            default=2,
+            help="grids of --error: 2 (order 2 assumed) or 3 (order observed)",
+        )
         if rtol:
             p.add_argument(
                 "--rtol",
@@ -254,6 +267,7 @@ def _cmd_run(args, monitor) -> tuple[dict, _Stopped | None]:
         monitor=monitor,
         rtol=args.rtol,
         atol=args.rtol / 100,
+        error=_error_option(args),
     )
     out = run.summary()
     if args.out:
@@ -274,6 +288,7 @@ def _cmd_steady(args, monitor) -> tuple[dict, _Stopped | None]:
         monitor=monitor,
         rtol=args.rtol,
         atol=args.rtol / 100,
+        error=_error_option(args),
     )
     out = run.summary()
     out["steady"] = bool(run.steady.reached)
@@ -293,15 +308,27 @@ def _cmd_continue(args, monitor) -> tuple[dict, None]:
         )
     grid_points = check_grid_points(args.grid_points)
     branch = continue_branch(
-        scene, bu_start=bu_start, bu_max=bu_max, grid_points=grid_points
+        scene,
+        bu_start=bu_start,
+        bu_max=bu_max,
+        grid_points=grid_points,
+        error=_error_option(args),
     )
-    return {
+    out = {
         "folds": [f.to_dict() for f in branch.folds],
         "branch": branch.table(),
         "stop_reason": branch.stop_reason,
         "bu_start": bu_start,
         "grid_points": grid_points,
-    }, None
+    }
+    if branch.error is not None:
+        out["error"] = branch.error
+    return out, None
+
+
+def _error_option(args) -> int:
+    """``error=`` of the library from --error and --error-grids (0: no estimate)."""
+    return args.error_grids if args.error else 0
 
 
 def _cmd_show(args, monitor) -> tuple[dict, None]:

@@ -333,6 +333,8 @@ class Branch:
         eigenvalues (:class:`numpy.ndarray`): leading eigenvalues, (M, k)
         folds (list of :class:`Fold`): in the order found
         stop_reason (str): why the continuation ended
+        error (dict or None): error block of the folds
+            (:func:`~bundling_pde.analysis.errors.fold_error`), with ``error=True``
     """
 
     family: BundlingFamily
@@ -341,6 +343,7 @@ class Branch:
     eigenvalues: list = field(default_factory=list)
     folds: list = field(default_factory=list)
     stop_reason: str = ""
+    error: dict | None = None
 
     @property
     def stable(self) -> np.ndarray:
@@ -430,6 +433,7 @@ def continue_branch(
     bu_min: float | None = None,
     state: np.ndarray | None = None,
     settings: ContinuationSettings | None = None,
+    error: bool | int = False,
     **options,
 ) -> Branch:
     """Continue steady states from `bu_start` until the parameter leaves
@@ -445,6 +449,9 @@ def continue_branch(
         bu_min (float or None): stop below this (default `bu_start / 2`)
         state: flattened starting guess (default straight)
         settings (:class:`ContinuationSettings`): step control and stopping rules
+        error (bool or int): also estimate the error of the folds (``branch.error``,
+            :func:`~bundling_pde.analysis.errors.fold_error`): `True` or 2 from the
+            same continuation on a second grid, 3 from three grids
         **options: ``filament``, ``grid_points``, ``reduce`` of
             :class:`BundlingFamily`, or fields of :class:`ContinuationSettings`
             (e.g. ``max_folds=1``) overriding `settings`
@@ -462,7 +469,21 @@ def continue_branch(
     if bu_min is None:
         bu_min = bu_start / 2 if bu_start > 0 else bu_start - 1.0
     fam = BundlingFamily(scene, **family_options)
-    return _Continuation(fam, settings, (bu_min, bu_max)).run(bu_start, state)
+    branch = _Continuation(fam, settings, (bu_min, bu_max)).run(bu_start, state)
+    if error:
+        from .errors import fold_error
+
+        again = {k: v for k, v in family_options.items() if k != "grid_points"}
+        branch.error = fold_error(
+            branch,
+            grids=2 if error is True else int(error),
+            bu_start=bu_start,
+            bu_max=bu_max,
+            bu_min=bu_min,
+            settings=settings,
+            **again,
+        )
+    return branch
 
 
 class _Continuation:

@@ -139,6 +139,8 @@ class Run:
         stop_reason (str or None): why the run ended early (``"SIGINT"``,
             ``"SIGTERM"``, ``"max_wall"``); `None` when it ran to its end
         storage_path (Path or None): the run file written
+        error (dict or None): the error block of the final state
+            (:mod:`~bundling_pde.analysis.errors`), with ``error=True``
     """
 
     scene: Scene
@@ -151,6 +153,7 @@ class Run:
     info: dict = field(default_factory=dict)
     stop_reason: str | None = None
     storage_path: Path | None = None
+    error: dict | None = None
 
     @property
     def interrupted(self) -> bool:
@@ -175,6 +178,8 @@ class Run:
         out["min_distance_run"] = run_min if math.isfinite(run_min) else None
         out["interrupted"] = self.interrupted
         out["stop_reason"] = self.stop_reason
+        if self.error is not None:
+            out["error"] = self.error
         return out
 
 
@@ -197,6 +202,7 @@ def solve_scene(
     eq=None,
     max_wall: float | None = None,
     monitor: StepMonitor | None = None,
+    error: bool | int = False,
     **solver_kwargs,
 ) -> Run:
     """Solve `scene` from the straight start (or `state`) until `t_end`.
@@ -229,6 +235,11 @@ def solve_scene(
         max_wall (float or None): wall-clock budget in seconds
         monitor (:class:`~bundling_pde.numerics.interrupt.StepMonitor` or None): watches
             the steps (stop requests, progress); made from `max_wall` if omitted
+        error (bool or int): also estimate the error of the final state
+            (``run.error``, the summary's ``"error"`` block, see
+            :mod:`~bundling_pde.analysis.errors`): `True` or 2 from a second grid, 3
+            from three grids (observed order); a transient run is solved again on
+            the other grids and at a tenth of `rtol`, a steady state by Newton
         **solver_kwargs: passed to the solver (e.g. ``rtol``, ``atol``, ``dt``)
 
     Raises:
@@ -247,6 +258,8 @@ def solve_scene(
         raise TypeError(f"solver must be a py-pde solver name, got {solver!r}")
     if monitor is not None and max_wall is not None:
         raise ValueError("give max_wall or monitor (with its own max_wall), not both")
+    grids = _error_grids(error, state)
+    again = dict(solver_kwargs, reduce=reduce, solver=solver, backend=backend, eq=eq)
     if eq is None:
         eq = make_pde(scene, reduce=reduce)
     if state is None:
@@ -316,7 +329,48 @@ def solve_scene(
     if reason is not None:
         _logger.info("run stopped at t = %g (%s)", t_final, reason)
     path = Path(storage_path) if writer is not None and writer.status else None
-    return Run(scene, eq, result, t_final, energy, distance, steady, info, reason, path)
+    run = Run(scene, eq, result, t_final, energy, distance, steady, info, reason, path)
+    if grids:
+        run.error = _run_error(run, grids, dict(again, interval=interval, t_end=t_end))
+    return run
+
+
+def _error_grids(error, state) -> int:
+    """Number of grids of an error estimate (0: none); ValueError if out of range."""
+    if error is False or error is None or error == 0:
+        return 0
+    if error is True:
+        return 2
+    if not isinstance(error, int) or error not in (2, 3):
+        raise ValueError(f"error must be True, False, 2 or 3 (grids), got {error!r}")
+    if state is not None:
+        raise ValueError(
+            "error: the estimate solves again from the straight start; give no state"
+        )
+    return int(error)
+
+
+def _run_error(run: Run, grids: int, options: dict) -> dict:
+    """The error block of `run` (:mod:`~bundling_pde.analysis.errors`): Newton on the
+    other grids for a steady state, the same run again for a transient one."""
+    from ..analysis import errors
+
+    if run.interrupted:
+        return {"asymptotic": False, "reason": f"run stopped ({run.stop_reason})"}
+    if run.steady is not None and run.steady.reached:
+        return errors.steady_error(run.eq, run.state, grids=grids)
+    t_end = options.pop("t_end")
+    rtol = options.pop("rtol", 1e-4)
+    atol = options.pop("atol", rtol / 100)
+
+    def solve(n: int, tol: float):
+        factor = tol / rtol
+        again = solve_scene(
+            run.scene, t_end, grid_points=n, rtol=tol, atol=atol * factor, **options
+        )
+        return again.state
+
+    return errors.transient_error(run.eq, run.state, solve, grids=grids, rtol=rtol)
 
 
 class _QuietStop(logging.Filter):
@@ -379,16 +433,16 @@ def steady_state(
 
 def summarize(eq, state) -> dict[str, Any]:
     """JSON-ready summary of a state: the keys of
-    :func:`~bundling_pde.analysis.diagnostics.describe_state`, ``residual`` (max |dr/dt|) and
-    ``validity`` (:func:`~bundling_pde.analysis.diagnostics.validity`), ``hydrodynamics_model`` and
-    ``local_model_error`` (:func:`local_model_error`).
+    :func:`~bundling_pde.analysis.diagnostics.describe_state`, ``residual`` (max |dr/dt|),
+    ``validity`` (:func:`~bundling_pde.analysis.diagnostics.validity`) and
+    ``hydrodynamics_model``. The model error (local against nonlocal) is part of the
+    error estimate (``error=True``, :mod:`~bundling_pde.analysis.errors`).
     """
     pos = eq.filament_positions(state)
     out = describe_state(pos, eq.bending_energy(state))
     out["residual"] = float(np.abs(eq.evolution_rate(state, 0).data).max())
     out["validity"] = validity(pos, eq.scene.eps_a, eq.scene.eps_h)
     out["hydrodynamics_model"] = eq.scene.hydrodynamics_model
-    out["local_model_error"] = local_model_error(eq.scene, pos)
     return out
 
 

@@ -1,0 +1,492 @@
+r"""Error estimates of the reported numbers: grid, time integration and model.
+
+Grid error. The fourth difference is second order (``model/operators.py``), so a
+quantity :math:`Q` computed on :math:`n` cell-centred points behaves as
+:math:`Q_n = Q^* + C h^p + o(h^p)`, :math:`h = 1/n`, :math:`p = 2`. The same solve
+on a second grid :math:`n_2` (:func:`second_grids`: :math:`n/2`, or :math:`2n` when
+:math:`n/2` is below the smallest grid) gives the error of :math:`Q_n` and the
+Richardson value,
+
+.. math::
+    E_n = (Q_n - Q_{n_2}) \frac{h^p}{h^p - h_2^p}, \qquad Q^* = Q_n - E_n .
+
+With three grids (:math:`n, n/2, n/4`) the observed order
+:math:`p_\mathrm{obs} = \log_2 (|Q_{n/2} - Q_{n/4}| / |Q_n - Q_{n/2}|)` is measured
+per quantity and checked against :data:`OPERATOR_ORDER`; with two grids the order is
+assumed. A state counts as inside the asymptotic range (``"asymptotic": true``) when
+both grids give the same regime, the observed order (three grids) lies within
+:data:`ORDER_TOLERANCE` of :data:`OPERATOR_ORDER`, and the correction :math:`E_n` is
+at most :data:`MAX_RELATIVE_CORRECTION` of the quantity's scale (the tip's
+displacement from its base, the energy, the distance). Otherwise the error is the
+grid difference :math:`|Q_n - Q_{n_2}|` or more, the Richardson value is `None`
+and ``"reason"`` says why.
+
+Quantities compared on different grids are taken at the same arclength: the tip at
+:math:`s = 1` (the ghost-point polynomial,
+:meth:`~bundling_pde.model.operators.ClampedFreeOperators.tip_value`), the bending
+energy as an integral, and the closest distance as the minimum of the continuous
+distance (:func:`continuous_min_distance`: the base, the grid points and the tip,
+refined by a parabola); the summary's grid-point minimum differs from it by a
+sampling offset, which is added to its grid error.
+
+Time error. For a transient run, the same run at a tenth of the tolerance
+(:math:`|Q(\mathrm{rtol}) - Q(\mathrm{rtol}/10)|`); for a steady state, the effect of
+the residual: one Newton step :math:`\delta = -J^{-1} f` from the state,
+:math:`|Q(\mathbf r + \delta) - Q(\mathbf r)|`.
+
+Model error. For a steady state of the local model with two or more filaments, one
+Newton step of the nonlocal model
+(:class:`~bundling_pde.model.nonlocal_model.NonlocalPDE`) from it, in the same
+structure; the raw estimate of
+:meth:`~bundling_pde.model.nonlocal_model.NonlocalPDE.local_model_error` is kept
+under ``"model_detail"``.
+
+.. autosummary::
+   :nosignatures:
+
+   quantities
+   continuous_min_distance
+   second_grids
+   interpolate_state
+   richardson
+   steady_error
+   transient_error
+   fold_error
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Callable
+from dataclasses import replace
+from typing import Any
+
+import numpy as np
+from scipy.interpolate import CubicSpline
+from scipy.sparse.linalg import spsolve
+
+from ..model.base import make_grid
+from ..model.operators import cell_centres, clamped_free_operators
+from ..numerics.newton import (
+    SteadyStateNotFound,
+    newton_solve,
+    newton_steady_state,
+    residual_target,
+)
+from .diagnostics import classify_regime, describe_state, pair_distances
+
+OPERATOR_ORDER = 2
+"""int: order of the clamped-free fourth difference (``tests/test_operators.py``)"""
+ORDER_TOLERANCE = 0.6
+"""float: largest distance of an observed order from :data:`OPERATOR_ORDER`"""
+MAX_RELATIVE_CORRECTION = 0.1
+"""float: largest grid correction, relative to the quantity's scale, of a state in
+the asymptotic range"""
+MIN_ERROR_GRID = 8
+"""int: smallest second grid (two four-point end closures)"""
+NEWTON_MODEL_LIMIT = 1024
+"""int: largest number of unknowns for the dense Newton step of the model error"""
+SCALE_FLOOR = 1e-12
+"""float: smallest scale of a quantity (a straight filament has none)"""
+STATE_KEYS = ("tip", "bending_energy", "min_distance")
+"""tuple: the summary keys a state's error block qualifies"""
+
+
+def continuous_min_distance(
+    positions: np.ndarray, bases: np.ndarray | None = None
+) -> float | None:
+    r"""Smallest distance between two filaments over the whole arclength [0, 1].
+
+    The squared distance :math:`|\boldsymbol\Delta(s)|^2` is sampled at the base,
+    the grid points and the tip (:math:`s = 1`), and the smallest sample refined by
+    the parabola through it and its neighbours. `None` for one filament.
+
+    Args:
+        positions (:class:`numpy.ndarray`): every filament, (N, 2, n)
+        bases (:class:`numpy.ndarray` or None): the clamped values (N, 2); default:
+            extrapolated from the first two points with zero slope at s = 0
+    """
+    n = positions.shape[-1]
+    if positions.shape[0] < 2:
+        return None
+    ops = clamped_free_operators(n)
+    s = np.r_[0.0, cell_centres(n), 1.0]
+    best = math.inf
+    for (i, j), _ in pair_distances(positions).items():
+        delta = positions[i] - positions[j]
+        base = _base_value(delta) if bases is None else bases[i] - bases[j]
+        d2 = np.r_[base @ base, (delta**2).sum(axis=0), _sq(ops.tip_value(delta))]
+        k = int(np.argmin(d2))
+        value = d2[k]
+        if 0 < k < len(d2) - 1:
+            value = min(value, _parabola_min(s[k - 1 : k + 2], d2[k - 1 : k + 2]))
+        best = min(best, value)
+    return float(math.sqrt(max(best, 0.0)))
+
+
+def _sq(v: np.ndarray) -> float:
+    return float(v @ v)
+
+
+def _base_value(rows: np.ndarray) -> np.ndarray:
+    """Value at s = 0 of the rows (grid along the last axis) of a clamped state:
+    the even quadratic through the first two points (zero slope at s = 0)."""
+    return (9 * rows[..., 0] - rows[..., 1]) / 8
+
+
+def _parabola_min(s: np.ndarray, y: np.ndarray) -> float:
+    """Minimum over [s0, s2] of the parabola through three points."""
+    coef = np.polyfit(s, y, 2)
+    if coef[0] <= 0:
+        return float(y.min())
+    vertex = -coef[1] / (2 * coef[0])
+    if not s[0] <= vertex <= s[2]:
+        return float(y.min())
+    return float(np.polyval(coef, vertex))
+
+
+def quantities(eq, state) -> dict[str, Any]:
+    """The compared values of a state: ``tip``, ``bending_energy``, ``min_distance``
+    (continuous, :func:`continuous_min_distance`), ``min_distance_grid`` (the
+    summary's grid-point minimum), ``regime`` and ``scale`` (per key, the size
+    against which a correction is judged)."""
+    pos = eq.filament_positions(state)
+    desc = describe_state(pos, eq.bending_energy(state))
+    tips = np.asarray(desc["tip"])
+    bases = np.asarray(eq.scene.bases, dtype=float)
+    dist = continuous_min_distance(pos, bases)
+    return {
+        "tip": desc["tip"],
+        "bending_energy": desc["bending_energy"],
+        "min_distance": dist,
+        "min_distance_grid": desc["min_distance"],
+        "regime": classify_regime(pos),
+        "scale": {
+            "tip": float(np.abs(tips - bases).max()),
+            "bending_energy": float(np.abs(desc["bending_energy"]).max()),
+            "min_distance": dist,
+        },
+    }
+
+
+def second_grids(n: int, count: int = 2) -> list[int]:
+    """The grids of an estimate on `n` points: `n` first, then `count - 1` coarser
+    grids halving it, or (where a halving falls below :data:`MIN_ERROR_GRID`) finer
+    grids doubling it."""
+    if count not in (2, 3):
+        raise ValueError(f"error grids must be 2 or 3, got {count!r}")
+    coarse = [n // 2**k for k in range(1, count)]
+    if coarse[-1] >= MIN_ERROR_GRID:
+        return [n, *coarse]
+    return [n, *(n * 2**k for k in range(1, count))]
+
+
+def interpolate_state(data: np.ndarray, n: int) -> np.ndarray:
+    """Rows of `data` (grid along the last axis) interpolated by cubic splines onto
+    `n` cell-centred points (a starting guess for Newton on another grid)."""
+    data = np.asarray(data, dtype=float)
+    spline = CubicSpline(cell_centres(data.shape[-1]), data, axis=-1)
+    return spline(cell_centres(n))
+
+
+def _array(value) -> np.ndarray:
+    return np.asarray(np.nan if value is None else value, dtype=float)
+
+
+def _out(value: np.ndarray | None):
+    if value is None:
+        return None
+    return value.tolist() if value.ndim else float(value)
+
+
+def richardson(
+    values: list[dict],
+    grids: list[int],
+    *,
+    keys=STATE_KEYS,
+    order: int = OPERATOR_ORDER,
+) -> dict[str, Any]:
+    """Grid error and Richardson values of ``values[0]`` (on ``grids[0]``) from the
+    same quantities on the other grids (see the module docstring).
+
+    Args:
+        values: one dict per grid with the `keys` (values: numbers, lists or None),
+            ``regime`` and ``scale`` (a dict over `keys`)
+        grids: the grid sizes, the reported one first
+        keys: the compared keys
+        order (int): the order assumed for the extrapolation
+
+    Returns:
+        dict: ``grid``, ``extrapolated`` (over `keys`), ``grids``, ``order``,
+        ``observed_order`` (three grids), ``asymptotic`` and ``reason``
+    """
+    h = [1.0 / g for g in grids]
+    factor = h[0] ** order / (h[0] ** order - h[1] ** order)
+    grid, extra, observed, problems = {}, {}, {}, []
+    regimes = {v.get("regime") for v in values}
+    if len(regimes) > 1:
+        problems.append(f"regime differs between grids {grids}: {sorted(regimes)}")
+    for key in keys:
+        q = [_array(v[key]) for v in values]
+        if np.isnan(q[0]).all():
+            grid[key] = extra[key] = None
+            continue
+        corr = (q[0] - q[1]) * factor
+        diff01 = float(np.abs(q[0] - q[1]).max())
+        scale = max(values[0]["scale"].get(key) or 0.0, SCALE_FLOOR)
+        if diff01 * abs(factor) > MAX_RELATIVE_CORRECTION * scale:
+            problems.append(
+                f"{key}: grid correction {diff01 * abs(factor):.3g} exceeds "
+                f"{MAX_RELATIVE_CORRECTION:g} of its scale {scale:.3g}"
+            )
+        if len(q) == 3 and diff01 > 0:
+            diff12 = float(np.abs(q[1] - q[2]).max())
+            p = math.log(diff12 / diff01) / math.log(h[1] / h[0]) if diff12 else 0.0
+            observed[key] = p
+            if abs(p - order) > ORDER_TOLERANCE:
+                problems.append(f"{key}: observed order {p:.3g}, expected {order}")
+        grid[key] = np.abs(corr)
+        extra[key] = q[0] - corr
+    asymptotic = not problems
+    for key in keys:
+        if grid[key] is None:
+            continue
+        if not asymptotic:  # no confident value: at least the grid difference
+            grid[key] = np.maximum(
+                grid[key], np.abs(_array(values[0][key]) - _array(values[1][key]))
+            )
+            extra[key] = None
+        grid[key], extra[key] = _out(grid[key]), _out(extra[key])
+    out = {"grid": grid, "extrapolated": extra, "grids": list(grids), "order": order}
+    if observed:
+        out["observed_order"] = observed
+    out["asymptotic"] = asymptotic
+    out["reason"] = "; ".join(problems) or None
+    return out
+
+
+def _with_sampling(block: dict, values: dict) -> None:
+    """Add the offset between the summary's grid-point minimum and the continuous
+    minimum to the grid error of ``min_distance``."""
+    if block["grid"].get("min_distance") is None:
+        return
+    offset = abs(values["min_distance_grid"] - values["min_distance"])
+    block["grid"]["min_distance"] += offset
+
+
+def difference(a: dict, b: dict, keys=STATE_KEYS) -> dict[str, Any]:
+    """|a - b| per key, in the shapes of the values (None where a value is None)."""
+    out = {}
+    for key in keys:
+        if a[key] is None or b[key] is None:
+            out[key] = None
+        else:
+            out[key] = _out(np.abs(_array(a[key]) - _array(b[key])))
+    return out
+
+
+def _state(eq, data: np.ndarray):
+    st = eq.get_initial_state(make_grid(data.shape[-1]))
+    st.data[:] = data
+    return st
+
+
+def _newton_shift(eq, state) -> np.ndarray:
+    r"""One Newton step :math:`\delta = -J^{-1} f` of `eq` at `state`."""
+    data = np.asarray(state.data, dtype=float)
+    rate = eq.rate_array(data, 0.0).reshape(-1)
+    return spsolve(eq.jacobian(data).tocsc(), -rate).reshape(data.shape)
+
+
+def _shift_effect(eq, state, delta: np.ndarray) -> dict[str, Any]:
+    """|Q(state + delta) - Q(state)| per key of :data:`STATE_KEYS`."""
+    moved = _state(eq, np.asarray(state.data) + delta)
+    return difference(quantities(eq, moved), quantities(eq, state))
+
+
+def _model_error(eq, state) -> tuple[dict | None, dict | None, str]:
+    """(model error per key, raw detail, note) of a steady state of `eq`."""
+    scene = eq.scene
+    if scene.hydrodynamics_model != "local":
+        return None, None, "nonlocal scene: no more complete model to compare with"
+    if scene.num_filaments < 2:
+        return None, None, "one filament: no interactions, the models coincide"
+    from ..model.full import BundlingPDE
+    from ..model.nonlocal_model import NonlocalPDE
+
+    pos = eq.filament_positions(state)
+    full = BundlingPDE(scene)
+    if pos.size > NEWTON_MODEL_LIMIT:
+        detail = NonlocalPDE(replace(scene, hydrodynamics_model="nonlocal"))
+        raw = detail.local_model_error(pos.reshape(-1, pos.shape[-1]), newton=False)
+        return None, raw, f"above {NEWTON_MODEL_LIMIT} unknowns: rate difference only"
+    nonlocal_eq = NonlocalPDE(replace(scene, hydrodynamics_model="nonlocal"))
+    data = pos.reshape(-1, pos.shape[-1])
+    raw = nonlocal_eq.local_model_error(data, newton=True)
+    st = _state(full, data)
+    delta = _newton_shift(nonlocal_eq, st)
+    note = "one Newton step of the nonlocal model from the local steady state"
+    return _shift_effect(full, st, delta), raw, note
+
+
+def _steady_near(eq, data: np.ndarray, tol: float):
+    """The steady state of `eq` near `data`: Newton to the residual target, then
+    on until the update is at round-off (as the state it is compared with)."""
+    shape = data.shape
+    y, _, _ = newton_solve(
+        lambda v: eq.rate_array(v.reshape(shape), 0.0).reshape(-1),
+        lambda v: eq.jacobian(v.reshape(shape)),
+        data.reshape(-1),
+        target=residual_target(tol, shape[-1], float(np.abs(data).max())),
+    )
+    state, _ = newton_steady_state(eq, _state(eq, y.reshape(shape)), tol=tol)
+    return state
+
+
+def steady_error(eq, state, *, grids: int = 2, tol: float = 1e-8) -> dict[str, Any]:
+    """The error block of a steady state of `eq` (see the module docstring).
+
+    The other grids' steady states are found by Newton's method from `state`
+    interpolated onto them (:func:`interpolate_state`), so they lie on the same
+    branch.
+
+    Args:
+        eq (:class:`~bundling_pde.model.base.FilamentPDE`): the PDE
+        state: its steady state
+        grids (int): 2 (order assumed) or 3 (order observed)
+        tol (float): Newton residual target on the other grids
+    """
+    data = np.asarray(state.data, dtype=float)
+    sizes = second_grids(data.shape[-1], grids)
+    values = [quantities(eq, state)]
+    for n in sizes[1:]:
+        try:
+            other = _steady_near(eq, interpolate_state(data, n), tol)
+        except SteadyStateNotFound as err:
+            return _failed(sizes, f"no steady state on n = {n} near this one ({err})")
+        values.append(quantities(eq, other))
+    block = richardson(values, sizes)
+    _with_sampling(block, values[0])
+    block["time"] = _shift_effect(eq, state, _newton_shift(eq, state))
+    model, detail, model_note = _model_error(eq, state)
+    block["model"] = model
+    block["model_detail"] = detail
+    block["notes"] = {
+        "grid": f"steady states on n = {sizes} (Newton from this one)",
+        "time": "steady state: effect of one Newton step on the residual",
+        "model": model_note,
+    }
+    return _ordered(block)
+
+
+def transient_error(
+    eq, state, solve: Callable[[int, float], Any], *, grids: int = 2, rtol: float
+) -> dict[str, Any]:
+    """The error block of the final state of a transient run.
+
+    Args:
+        eq: the PDE solved
+        state: the run's final state
+        solve: ``solve(grid_points, rtol)`` runs the same run and returns its final
+            state
+        grids (int): 2 or 3
+        rtol (float): the run's relative tolerance (the time error is measured
+            against a run at ``rtol / 10``)
+    """
+    sizes = second_grids(state.data.shape[-1], grids)
+    values = [quantities(eq, state)]
+    values += [quantities(eq, solve(n, rtol)) for n in sizes[1:]]
+    block = richardson(values, sizes)
+    _with_sampling(block, values[0])
+    block["time"] = difference(values[0], quantities(eq, solve(sizes[0], rtol / 10)))
+    block["model"] = None
+    block["model_detail"] = None
+    block["notes"] = {
+        "grid": f"the same run on n = {sizes} at rtol = {rtol:g}",
+        "time": f"the same run at rtol = {rtol / 10:g}",
+        "model": "transient state: the model error is estimated for steady states",
+    }
+    return _ordered(block)
+
+
+def _failed(sizes: list[int], reason: str) -> dict[str, Any]:
+    nothing = dict.fromkeys(STATE_KEYS)
+    return {
+        "grid": nothing,
+        "time": nothing,
+        "model": nothing,
+        "grids": sizes,
+        "order": OPERATOR_ORDER,
+        "extrapolated": nothing,
+        "asymptotic": False,
+        "reason": reason,
+    }
+
+
+def _ordered(block: dict) -> dict[str, Any]:
+    """The block with its keys in the documented order."""
+    first = ("grid", "time", "model", "grids", "order", "extrapolated")
+    return {
+        **{k: block[k] for k in first},
+        **{k: v for k, v in block.items() if k not in first},
+    }
+
+
+def fold_error(branch, *, grids: int = 2, **options) -> dict[str, Any]:
+    """Error block of the folds of a continued `branch`: the same continuation on the
+    other grids, folds matched in order. Keys mirror the continuation's JSON:
+    ``grid["folds"]`` is a list of ``{"bu": ..., "bending_energy": [...]}``.
+
+    Args:
+        branch (:class:`~bundling_pde.analysis.continuation.Branch`): the branch
+        grids (int): 2 or 3
+        **options: the arguments of the continuation (``bu_start``, ``bu_max``,
+            settings), passed again on the other grids
+    """
+    from .continuation import continue_branch
+
+    fam = branch.family
+    sizes = second_grids(fam.grid_points, grids)
+    keys = ("bu", "bending_energy")
+    runs = [branch.folds]
+    settings = replace(options.pop("settings"), max_folds=max(len(branch.folds), 1))
+    options = {**options, "settings": settings}
+    for n in sizes[1:]:
+        runs.append(continue_branch(fam.scene, grid_points=n, **options).folds)
+    count = min(len(f) for f in runs)
+    blocks = []
+    for k in range(len(branch.folds)):
+        if k >= count:
+            blocks.append(_failed(sizes, f"fold {k} not found on every grid"))
+            continue
+        vals = [
+            {
+                "bu": f[k].bu,
+                "bending_energy": f[k].bending_energy,
+                "regime": None,
+                "scale": {
+                    "bu": abs(f[k].bu),
+                    "bending_energy": float(np.abs(f[k].bending_energy).max()),
+                },
+            }
+            for f in runs
+        ]
+        blocks.append(richardson(vals, sizes, keys=keys))
+    zero = {"bu": 0.0, "bending_energy": [0.0] * fam.scene.num_filaments}
+    return {
+        "grid": {"folds": [b["grid"] for b in blocks]},
+        "time": {"folds": [zero for _ in blocks]},
+        "model": None,
+        "grids": sizes,
+        "order": OPERATOR_ORDER,
+        "extrapolated": {"folds": [b["extrapolated"] for b in blocks]},
+        "asymptotic": all(b["asymptotic"] for b in blocks),
+        "reason": "; ".join(b["reason"] for b in blocks if b["reason"]) or None,
+        "notes": {
+            "grid": f"the same continuation on n = {sizes}",
+            "time": f"steady: Newton to a residual of {settings.tol:g}, whose effect "
+            "on the folds is not estimated (zero)",
+            "model": "not estimated for folds: continue the scene with the nonlocal "
+            "model to compare",
+        },
+    }
