@@ -219,19 +219,22 @@ def test_cli_on_a_nonlocal_scene(capsys, tmp_path):
     local = Scene.two_filaments(2.0)
     path = tmp_path / "scene.toml"
     path.write_text(local.to_toml())
-    assert main(["steady", str(path), "--grid-points", "16"]) == 0
+    assert main(["steady", str(path), "--grid-points", "16", "--error"]) == 0
     out_local = json.loads(capsys.readouterr().out)
-    err = out_local["local_model_error"]
+    err = out_local["error"]["model_detail"]
     assert out_local["hydrodynamics_model"] == "local"
     assert 0.05 < err["rate_difference"] < 1 and 0.01 < err["tip_shift"] < 0.5
     path.write_text(Scene.two_filaments(2.0, hydrodynamics_model="nonlocal").to_toml())
-    assert main(["steady", str(path), "--grid-points", "16"]) == 0
+    assert main(["steady", str(path), "--grid-points", "16", "--error"]) == 0
     out_nl = json.loads(capsys.readouterr().out)
     assert out_nl["hydrodynamics_model"] == "nonlocal"
-    assert out_nl["local_model_error"] is None
+    assert out_nl["error"]["model"] is None
+    assert "nonlocal" in out_nl["error"]["notes"]["model"]
     # the one-step estimate predicts the nonlocal tip to within a third of the shift
     shift = np.hypot(*np.subtract(out_nl["tip"][0], out_local["tip"][0]))
     assert abs(shift - err["tip_shift"]) < shift / 3
+    model_tip = np.hypot(*out_local["error"]["model"]["tip"][0])
+    assert abs(shift - model_tip) < shift / 3  # the same, per quantity
     assert main(["continue", str(path), "--grid-points", "16", "--to", "3.5"]) == 0
     folds = json.loads(capsys.readouterr().out)["folds"]
     assert folds and 2.6 < folds[0]["bu"] < 3.2  # local: 2.11
