@@ -62,6 +62,7 @@ from dataclasses import replace
 from typing import Any
 
 import numpy as np
+from scipy import sparse
 from scipy.interpolate import CubicSpline
 from scipy.sparse.linalg import spsolve
 
@@ -330,17 +331,60 @@ def _model_error(eq, state) -> tuple[dict | None, dict | None, str]:
 
 
 def _steady_near(eq, data: np.ndarray, tol: float):
-    """The steady state of `eq` near `data`: Newton to the residual target, then
-    on until the update is at round-off (as the state it is compared with)."""
+    """The steady state of `eq` near `data`: Newton to the residual target (with
+    pseudo-transient steps where plain Newton stalls), then on until the update is
+    at round-off (as the state it is compared with)."""
     shape = data.shape
-    y, _, _ = newton_solve(
-        lambda v: eq.rate_array(v.reshape(shape), 0.0).reshape(-1),
-        lambda v: eq.jacobian(v.reshape(shape)),
-        data.reshape(-1),
-        target=residual_target(tol, shape[-1], float(np.abs(data).max())),
-    )
+
+    def rate(v):
+        return eq.rate_array(v.reshape(shape), 0.0).reshape(-1)
+
+    def jac(v):
+        return eq.jacobian(v.reshape(shape))
+
+    target = residual_target(tol, shape[-1], float(np.abs(data).max()))
+    try:
+        y, _, _ = newton_solve(rate, jac, data.reshape(-1), target=target)
+    except SteadyStateNotFound:
+        y = _pseudo_transient(rate, jac, data.reshape(-1), target)
     state, _ = newton_steady_state(eq, _state(eq, y.reshape(shape)), tol=tol)
     return state
+
+
+PSEUDO_TRANSIENT_STEPS = 200
+"""int: largest number of pseudo-transient steps of :func:`_pseudo_transient`"""
+
+
+def _pseudo_transient(rate, jac, y0: np.ndarray, target: float) -> np.ndarray:
+    r"""Backward-Euler steps :math:`(I/\Delta t - J)\,\delta = f` whose step grows as
+    the residual falls (switched evolution relaxation): they follow the dynamics to
+    a stable steady state where Newton's method stalls, and become Newton steps as
+    :math:`\Delta t \to \infty`.
+
+    Raises:
+        SteadyStateNotFound: if the residual does not reach `target`
+    """
+    y = np.array(y0, dtype=float)
+    f = rate(y)
+    res0 = res = float(np.abs(f).max())
+    dt = 1e-4
+    eye = sparse.identity(y.size, format="csc")
+    for _ in range(PSEUDO_TRANSIENT_STEPS):
+        if res < target:
+            return y
+        step = spsolve(sparse.csc_matrix(eye / dt - jac(y)), f)
+        y_try = y + step
+        f_try = rate(y_try)
+        res_try = float(np.abs(f_try).max())
+        if not np.isfinite(res_try) or res_try > 10 * max(res, res0):
+            dt /= 4
+            continue
+        y, f = y_try, f_try
+        dt = min(dt * max(res / res_try, 0.5) * 1.5, 1e12)
+        res = res_try
+    raise SteadyStateNotFound(
+        f"pseudo-transient steps left a residual {res:.3g} (target {target:.3g})"
+    )
 
 
 def steady_error(eq, state, *, grids: int = 2, tol: float = 1e-8) -> dict[str, Any]:
