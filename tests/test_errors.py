@@ -85,13 +85,16 @@ def test_estimate_brackets_a_fine_grid_reference(n):
 
 
 def test_three_grids_observe_the_operators_order():
-    """Three grids measure the order: second order on 64, 32, 16 points; on 32, 16,
-    8 points the coarsest grid is outside the asymptotic range and said to be."""
-    good = errors.steady_error(*newton_pair(2.0, 64), grids=3)
+    """Three grids measure the order: second order on 64, 32, 16 points (and on 16,
+    32, 64); on 32, 16, 8 points the coarsest grid is outside the asymptotic range
+    and said to be."""
+    good = errors.steady_error(*newton_pair(2.0, 64), grids=3, finer=False)
     assert good["grids"] == [64, 32, 16] and good["asymptotic"] is True
     for p in good["observed_order"].values():
         assert abs(p - errors.OPERATOR_ORDER) < errors.ORDER_TOLERANCE
-    coarse = errors.steady_error(*newton_pair(2.0, 32), grids=3)
+    finer = errors.steady_error(*newton_pair(2.0, 16), grids=3)  # the default
+    assert finer["grids"] == [16, 32, 64] and finer["asymptotic"] is True
+    coarse = errors.steady_error(*newton_pair(2.0, 32), grids=3, finer=False)
     assert coarse["asymptotic"] is False and "observed order" in coarse["reason"]
     assert coarse["extrapolated"]["tip"] is None
     assert min(coarse["observed_order"].values()) < 1.5
@@ -189,7 +192,7 @@ def test_cli_error_block(capsys, tmp_path):
         "order",
         "extrapolated",
     ]
-    assert block["grids"] == [16, 8] and block["order"] == 2
+    assert block["grids"] == [16, 32] and block["order"] == 2
     for part in ("grid", "time", "model", "extrapolated"):
         for key in errors.STATE_KEYS:
             assert np.shape(block[part][key]) == np.shape(out[key]), (part, key)

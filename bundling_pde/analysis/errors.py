@@ -3,17 +3,18 @@ r"""Error estimates of the reported numbers: grid, time integration and model.
 Grid error. The fourth difference is second order (``model/operators.py``), so a
 quantity :math:`Q` computed on :math:`n` cell-centred points behaves as
 :math:`Q_n = Q^* + C h^p + o(h^p)`, :math:`h = 1/n`, :math:`p = 2`. The same solve
-on a second grid :math:`n_2` (:func:`second_grids`: :math:`n/2`, or :math:`2n` when
+on a second grid :math:`n_2` (:func:`second_grids`: :math:`2n` for a steady state,
+found by Newton at little cost; :math:`n/2` for a transient run, or :math:`2n` when
 :math:`n/2` is below the smallest grid) gives the error of :math:`Q_n` and the
 Richardson value,
 
 .. math::
     E_n = (Q_n - Q_{n_2}) \frac{h^p}{h^p - h_2^p}, \qquad Q^* = Q_n - E_n .
 
-With three grids (:math:`n, n/2, n/4`) the observed order
-:math:`p_\mathrm{obs} = \log_2 (|Q_{n/2} - Q_{n/4}| / |Q_n - Q_{n/2}|)` is measured
-per quantity and checked against :data:`OPERATOR_ORDER`; with two grids the order is
-assumed. A state counts as inside the asymptotic range (``"asymptotic": true``) when
+With three grids (:math:`n, 2n, 4n` or :math:`n, n/2, n/4`) the observed order
+:math:`p_\mathrm{obs} = \log (|Q_{n_2} - Q_{n_3}| / |Q_n - Q_{n_2}|) / \log(n/n_2)`
+is measured per quantity and checked against :data:`OPERATOR_ORDER`; with two grids
+the order is assumed. A state counts as inside the asymptotic range (``"asymptotic": true``) when
 both grids give the same regime, the observed order (three grids) lies within
 :data:`ORDER_TOLERANCE` of :data:`OPERATOR_ORDER`, and the correction :math:`E_n` is
 at most :data:`MAX_RELATIVE_CORRECTION` of the quantity's scale (the tip's
@@ -85,6 +86,8 @@ MAX_RELATIVE_CORRECTION = 0.1
 the asymptotic range"""
 MIN_ERROR_GRID = 8
 """int: smallest second grid (two four-point end closures)"""
+MAX_ERROR_GRID = 2048
+"""int: largest second grid (the largest grid of a run, set by round-off)"""
 NEWTON_MODEL_LIMIT = 1024
 """int: largest number of unknowns for the dense Newton step of the model error"""
 SCALE_FLOOR = 1e-12
@@ -170,16 +173,17 @@ def quantities(eq, state) -> dict[str, Any]:
     }
 
 
-def second_grids(n: int, count: int = 2) -> list[int]:
-    """The grids of an estimate on `n` points: `n` first, then `count - 1` coarser
-    grids halving it, or (where a halving falls below :data:`MIN_ERROR_GRID`) finer
-    grids doubling it."""
+def second_grids(n: int, count: int = 2, *, finer: bool = False) -> list[int]:
+    """The grids of an estimate on `n` points: `n` first, then `count - 1` grids
+    halving it, or doubling it (`finer`, or where a halving falls below
+    :data:`MIN_ERROR_GRID`; not beyond :data:`MAX_ERROR_GRID`)."""
     if count not in (2, 3):
         raise ValueError(f"error grids must be 2 or 3, got {count!r}")
+    fine = [n * 2**k for k in range(1, count)]
     coarse = [n // 2**k for k in range(1, count)]
-    if coarse[-1] >= MIN_ERROR_GRID:
-        return [n, *coarse]
-    return [n, *(n * 2**k for k in range(1, count))]
+    if (finer and fine[-1] <= MAX_ERROR_GRID) or coarse[-1] < MIN_ERROR_GRID:
+        return [n, *fine]
+    return [n, *coarse]
 
 
 def interpolate_state(data: np.ndarray, n: int) -> np.ndarray:
@@ -387,21 +391,27 @@ def _pseudo_transient(rate, jac, y0: np.ndarray, target: float) -> np.ndarray:
     )
 
 
-def steady_error(eq, state, *, grids: int = 2, tol: float = 1e-8) -> dict[str, Any]:
+def steady_error(
+    eq, state, *, grids: int = 2, finer: bool = True, tol: float = 1e-8
+) -> dict[str, Any]:
     """The error block of a steady state of `eq` (see the module docstring).
 
     The other grids' steady states are found by Newton's method from `state`
     interpolated onto them (:func:`interpolate_state`), so they lie on the same
-    branch.
+    branch. Newton on a finer grid costs little beside the time stepping that found
+    `state`, and a finer grid is more likely inside the asymptotic range (on the
+    default scene n = 64 is not, n = 128 and 256 are: docs/errors.md), so the other
+    grids are finer by default.
 
     Args:
         eq (:class:`~bundling_pde.model.base.FilamentPDE`): the PDE
         state: its steady state
         grids (int): 2 (order assumed) or 3 (order observed)
+        finer (bool): other grids 2n (4n) rather than n/2 (n/4)
         tol (float): Newton residual target on the other grids
     """
     data = np.asarray(state.data, dtype=float)
-    sizes = second_grids(data.shape[-1], grids)
+    sizes = second_grids(data.shape[-1], grids, finer=finer)
     values = [quantities(eq, state)]
     for n in sizes[1:]:
         try:
