@@ -49,6 +49,7 @@ under ``"model_detail"``.
    continuous_min_distance
    second_grids
    interpolate_state
+   steady_near
    richardson
    steady_error
    transient_error
@@ -334,7 +335,7 @@ def _model_error(eq, state) -> tuple[dict | None, dict | None, str]:
     return _shift_effect(full, st, delta), raw, note
 
 
-def _steady_near(eq, data: np.ndarray, tol: float):
+def steady_near(eq, data: np.ndarray, tol: float):
     """The steady state of `eq` near `data`: Newton to the residual target (with
     pseudo-transient steps where plain Newton stalls), then on until the update is
     at round-off (as the state it is compared with)."""
@@ -415,7 +416,7 @@ def steady_error(
     values = [quantities(eq, state)]
     for n in sizes[1:]:
         try:
-            other = _steady_near(eq, interpolate_state(data, n), tol)
+            other = steady_near(eq, interpolate_state(data, n), tol)
         except SteadyStateNotFound as err:
             return _failed(sizes, f"no steady state on n = {n} near this one ({err})")
         values.append(quantities(eq, other))
