@@ -470,19 +470,11 @@ def continue_branch(
         bu_min = bu_start / 2 if bu_start > 0 else bu_start - 1.0
     fam = BundlingFamily(scene, **family_options)
     branch = _Continuation(fam, settings, (bu_min, bu_max)).run(bu_start, state)
-    if error:
+    if error:  # the same continuation on other grids (fold_error)
         from .errors import fold_error
 
-        again = {k: v for k, v in family_options.items() if k != "grid_points"}
-        branch.error = fold_error(
-            branch,
-            grids=2 if error is True else int(error),
-            bu_start=bu_start,
-            bu_max=bu_max,
-            bu_min=bu_min,
-            settings=settings,
-            **again,
-        )
+        again = dict(family_options, bu_start=bu_start, bu_max=bu_max, bu_min=bu_min)
+        branch.error = fold_error(branch, grids=error, settings=settings, **again)
     return branch
 
 

@@ -487,21 +487,22 @@ def _ordered(block: dict) -> dict[str, Any]:
     }
 
 
-def fold_error(branch, *, grids: int = 2, **options) -> dict[str, Any]:
+def fold_error(branch, *, grids: bool | int = 2, **options) -> dict[str, Any]:
     """Error block of the folds of a continued `branch`: the same continuation on the
     other grids, folds matched in order. Keys mirror the continuation's JSON:
     ``grid["folds"]`` is a list of ``{"bu": ..., "bending_energy": [...]}``.
 
     Args:
         branch (:class:`~bundling_pde.analysis.continuation.Branch`): the branch
-        grids (int): 2 or 3
+        grids (bool or int): 2 (or True) or 3
         **options: the arguments of the continuation (``bu_start``, ``bu_max``,
             settings), passed again on the other grids
     """
     from .continuation import continue_branch
 
     fam = branch.family
-    sizes = second_grids(fam.grid_points, grids)
+    options.pop("grid_points", None)
+    sizes = second_grids(fam.grid_points, 2 if grids is True else int(grids))
     keys = ("bu", "bending_energy")
     runs = [branch.folds]
     settings = replace(options.pop("settings"), max_folds=max(len(branch.folds), 1))
