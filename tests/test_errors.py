@@ -210,3 +210,23 @@ def test_steady_state_error_is_newton_on_the_second_grid():
     assert "Newton" in block["notes"]["grid"] and "residual" in block["notes"]["time"]
     # tol = 1e-5 on the rate: the state is within about tol / lambda_1 of steady
     assert 0 < np.max(block["time"]["tip"]) < 1e-5
+
+
+def test_stopped_run_and_stored_run_with_error(tmp_path):
+    """A run stopped early gets no estimate (with the reason, in the block's
+    shape); the extra runs of the estimate write nothing to the run file."""
+    from bundling_pde.io.storage import load_run
+
+    scene = Scene.two_filaments(2.0)
+    stopped = solve_scene(scene, 50.0, grid_points=16, max_wall=1e-3, error=True)
+    block = stopped.summary()["error"]
+    assert stopped.interrupted and block["asymptotic"] is False
+    assert block["reason"] == "run stopped early (max_wall)"
+    assert block["grid"] == dict.fromkeys(errors.STATE_KEYS)
+    path = tmp_path / "run.h5"
+    run = solve_scene(scene, 0.2, grid_points=16, storage_path=path, error=True)
+    assert run.error["grids"] == [16, 8]
+    stored = load_run(path)
+    assert stored.positions.shape[-1] == 16 and stored.status == "complete"
+    assert stored.times[-1] == pytest.approx(0.2)
+    np.testing.assert_array_equal(stored.positions[-1], run.positions)

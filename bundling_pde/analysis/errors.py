@@ -50,6 +50,7 @@ under ``"model_detail"``.
    second_grids
    interpolate_state
    steady_near
+   no_estimate
    richardson
    steady_error
    transient_error
@@ -418,7 +419,9 @@ def steady_error(
         try:
             other = steady_near(eq, interpolate_state(data, n), tol)
         except SteadyStateNotFound as err:
-            return _failed(sizes, f"no steady state on n = {n} near this one ({err})")
+            return no_estimate(
+                sizes, f"no steady state on n = {n} near this one ({err})"
+            )
         values.append(quantities(eq, other))
     block = richardson(values, sizes)
     _with_sampling(block, values[0])
@@ -450,10 +453,15 @@ def transient_error(
     """
     sizes = second_grids(state.data.shape[-1], grids)
     values = [quantities(eq, state)]
-    values += [quantities(eq, solve(n, rtol)) for n in sizes[1:]]
+    try:
+        values += [quantities(eq, solve(n, rtol)) for n in sizes[1:]]
+        tight = quantities(eq, solve(sizes[0], rtol / 10))
+    except RuntimeError as err:  # e.g. the run went unstable on the coarser grid
+        why = " ".join(str(err).split())
+        return no_estimate(sizes, f"the run again failed: {why}")
     block = richardson(values, sizes)
     _with_sampling(block, values[0])
-    block["time"] = difference(values[0], quantities(eq, solve(sizes[0], rtol / 10)))
+    block["time"] = difference(values[0], tight)
     block["model"] = None
     block["model_detail"] = None
     block["notes"] = {
@@ -464,7 +472,9 @@ def transient_error(
     return _ordered(block)
 
 
-def _failed(sizes: list[int], reason: str) -> dict[str, Any]:
+def no_estimate(sizes: list[int], reason: str) -> dict[str, Any]:
+    """The error block of a state without an estimate: every value `None`,
+    ``"asymptotic": false`` and the `reason`."""
     nothing = dict.fromkeys(STATE_KEYS)
     return {
         "grid": nothing,
@@ -513,7 +523,7 @@ def fold_error(branch, *, grids: bool | int = 2, **options) -> dict[str, Any]:
     blocks = []
     for k in range(len(branch.folds)):
         if k >= count:
-            blocks.append(_failed(sizes, f"fold {k} not found on every grid"))
+            blocks.append(no_estimate(sizes, f"fold {k} not found on every grid"))
             continue
         vals = [
             {

@@ -356,7 +356,8 @@ def _run_error(run: Run, grids: int, options: dict) -> dict:
     from ..analysis import errors
 
     if run.interrupted:
-        return {"asymptotic": False, "reason": f"run stopped ({run.stop_reason})"}
+        n = run.state.data.shape[-1]
+        return errors.no_estimate([n], f"run stopped early ({run.stop_reason})")
     if run.steady is not None and run.steady.reached:
         return errors.steady_error(run.eq, run.state, grids=grids)
     t_end = options.pop("t_end")
