@@ -108,8 +108,9 @@ def build_parser() -> argparse.ArgumentParser:
             "--error-grids",
             type=int,
             choices=(2, 3),
-            default=2,
-            help="grids of --error: 2 (order 2 assumed) or 3 (order observed)",
+            default=None,
+            help="grids of the error estimate (implies --error): 2 (order 2 assumed, "
+            "the default) or 3 (order observed)",
         )
         if rtol:
             p.add_argument(
@@ -328,7 +329,9 @@ def _cmd_continue(args, monitor) -> tuple[dict, None]:
 
 def _error_option(args) -> int:
     """``error=`` of the library from --error and --error-grids (0: no estimate)."""
-    return args.error_grids if args.error else 0
+    if args.error_grids is not None:
+        return args.error_grids
+    return 2 if args.error else 0
 
 
 def _cmd_show(args, monitor) -> tuple[dict, None]:

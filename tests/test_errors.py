@@ -198,7 +198,11 @@ def test_cli_error_block(capsys, tmp_path):
             assert np.shape(block[part][key]) == np.shape(out[key]), (part, key)
     assert out["tip"] == plain["tip"]
     assert main(["steady", str(path), "--error", "--error-grids", "4"]) == 2
-    assert "--error-grids" in capsys.readouterr().err
+    err = capsys.readouterr().err
+    assert err.count("\n") == 1 and "--error-grids" in err and "choose from 2, 3" in err
+    assert main(["steady", str(path), "--grid-points", "16", "--error-grids", "3"]) == 0
+    three = json.loads(capsys.readouterr().out)["error"]
+    assert three["grids"] == [16, 32, 64] and "observed_order" in three
 
 
 def test_steady_state_error_is_newton_on_the_second_grid():
