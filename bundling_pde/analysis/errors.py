@@ -402,8 +402,8 @@ def steady_error(
     interpolated onto them (:func:`interpolate_state`), so they lie on the same
     branch. Newton on a finer grid costs little beside the time stepping that found
     `state`, and a finer grid is more likely inside the asymptotic range (on the
-    default scene n = 64 is not, n = 128 and 256 are: docs/errors.md), so the other
-    grids are finer by default.
+    default scene n = 64 is not: docs/errors.md), so the other grids are finer by
+    default.
 
     Args:
         eq (:class:`~bundling_pde.model.base.FilamentPDE`): the PDE
