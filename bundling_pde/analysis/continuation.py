@@ -274,6 +274,8 @@ class Branch:
         eigenvalues (:class:`numpy.ndarray`): leading eigenvalues, (M, k)
         folds (list of :class:`Fold`): in the order found
         stop_reason (str): why the continuation ended
+        error (dict or None): error block of the folds
+            (:func:`~bundling_pde.analysis.errors.fold_error`), with ``error=True``
     """
 
     family: BundlingFamily
@@ -282,6 +284,7 @@ class Branch:
     eigenvalues: list = field(default_factory=list)
     folds: list = field(default_factory=list)
     stop_reason: str = ""
+    error: dict | None = None
 
     @property
     def stable(self) -> np.ndarray:
@@ -354,6 +357,7 @@ def continue_branch(
     bu_min: float | None = None,
     state: np.ndarray | None = None,
     settings: ContinuationSettings | None = None,
+    error: bool | int = False,
     **options,
 ) -> Branch:
     """Continue steady states from `bu_start` until the parameter leaves
@@ -369,6 +373,9 @@ def continue_branch(
         bu_min (float or None): stop below this (default `bu_start / 2`)
         state: flattened starting guess (default straight)
         settings (:class:`ContinuationSettings`): step control and stopping rules
+        error (bool or int): also estimate the error of the folds (``branch.error``,
+            :func:`~bundling_pde.analysis.errors.fold_error`): `True` or 2 from the
+            same continuation on a second grid, 3 from three grids
         **options: ``filament``, ``grid_points``, ``reduce`` of
             :class:`BundlingFamily`, or fields of :class:`ContinuationSettings`
             (e.g. ``max_folds=1``) overriding `settings`
@@ -391,7 +398,13 @@ def continue_branch(
     curve = continue_curve(
         fam.problem, u0, bu_start, (bu_min, bu_max), settings=settings, name="Bu"
     )
-    return _branch(fam, curve, settings)
+    branch = _branch(fam, curve, settings)
+    if error:  # the same continuation on other grids (fold_error)
+        from .errors import fold_error
+
+        again = dict(family_options, bu_start=bu_start, bu_max=bu_max, bu_min=bu_min)
+        branch.error = fold_error(branch, grids=error, settings=settings, **again)
+    return branch
 
 
 def _branch(
