@@ -25,6 +25,7 @@ from __future__ import annotations
 import argparse
 import json
 import math
+import os
 import sys
 from collections.abc import Sequence
 from pathlib import Path
@@ -208,6 +209,12 @@ def build_parser() -> argparse.ArgumentParser:
         metavar="DIR",
         help="also write a ParaView time series, .vtp + .pvd (default: vtk/ in it)",
     )
+    p_play.add_argument(
+        "--force",
+        action="store_true",
+        help="replace pictures, movie, page or ParaView files that exist (never "
+        "the run file)",
+    )
     return parser
 
 
@@ -309,13 +316,14 @@ def _cmd_show(args, monitor) -> tuple[dict, None]:
     from .model.scene import Scene
 
     source = Path(args.scene)
-    out = Path(args.out) if args.out else source.with_name(f"{source.stem}_scene.png")
+    default = f"{source.stem}_scene.png"
+    out = Path(args.out) if args.out else source.with_name(default)
+    if args.out and (args.out.endswith(("/", os.sep)) or out.is_dir()):
+        out = out / default  # --out DIR/ is a folder for the picture
     if out.suffix.lower() != ".png":
         raise _UsageError(f"--out must be a .png file, got {out}")
-    if out.exists() and not args.force:
-        raise _UsageError(f"--out {out} exists; pass --force to replace it")
     scene = Scene.from_file(source)  # a bad scene file is named before drawing
-    written = show_scene(source, out)
+    written = show_scene(source, out, overwrite=args.force)
     return {
         "out": str(written),
         "num_filaments": scene.num_filaments,
@@ -327,7 +335,7 @@ def _cmd_show(args, monitor) -> tuple[dict, None]:
 
 
 def _cmd_play(args, monitor) -> tuple[dict, None]:
-    from .io.playback import play
+    from .io.playback import add_views, default_out_dir, play, view_targets
 
     if args.html and Path(args.html).is_dir():
         raise _UsageError(
@@ -335,11 +343,13 @@ def _cmd_play(args, monitor) -> tuple[dict, None]:
         )
     if args.vtk and Path(args.vtk).exists() and not Path(args.vtk).is_dir():
         raise _UsageError(f"--vtk must be a folder, {args.vtk} is a file")
-    result = play(args.run_file, args.out, movie=bool(args.movie))
+    views = {"html": args.html, "vtk": args.vtk, "overwrite": args.force}
+    if args.html is not None or args.vtk is not None:  # refused before drawing
+        out = args.out or default_out_dir(args.run_file)
+        view_targets(args.run_file, out, **views)
+    result = play(args.run_file, args.out, movie=bool(args.movie), overwrite=args.force)
     if args.html is not None or args.vtk is not None:
-        from .io.html_view import add_views
-
-        result = add_views(args.run_file, result, html=args.html, vtk=args.vtk)
+        result = add_views(args.run_file, result, **views)
     return result, None
 
 
@@ -381,6 +391,23 @@ def _os_error(err: OSError) -> str:
     return f"{path}: {what}"
 
 
+def _flag_words(err: Exception, command: str | None) -> Exception:
+    """`err` of the library (speaking of parameters) in the command line's words."""
+    from .io.safe_write import TargetExistsError, TargetIsInputError
+
+    if isinstance(err, TargetIsInputError):
+        role = "run file" if command == "play" else "scene file"
+        option = "" if command == "play" else "--out "
+        return ValueError(
+            f"{option}{err.path} is the {role} {err.source}: refusing to overwrite "
+            "it (even with --force)"
+        )
+    if isinstance(err, TargetExistsError):
+        text = err.strerror.replace("pass overwrite=True", "give --force")
+        return OSError(err.errno, text, err.filename)
+    return err
+
+
 def main(argv: Sequence[str] | None = None) -> int:
     """Entry point of ``bundling-pde``; returns the exit status."""
     from .numerics.interrupt import StepMonitor
@@ -389,6 +416,7 @@ def main(argv: Sequence[str] | None = None) -> int:
     parser = build_parser()
     stopped = None
     monitor = StepMonitor()
+    args = None
     try:
         args = parser.parse_args(argv)
         command = COMMANDS[args.command]
@@ -402,13 +430,16 @@ def main(argv: Sequence[str] | None = None) -> int:
     except _UsageError as err:
         return _fail(f"error: {err}", EXIT_USAGE)
     except (ValueError, TypeError) as err:
+        err = _flag_words(err, getattr(args, "command", None))
         return _fail(f"error: {err}", EXIT_USAGE)
     except MemoryError as err:
         return _fail(f"error: out of memory: {err}", EXIT_USAGE)
     except OSError as err:  # file-system errors (and h5py's) are input errors
+        err = _flag_words(err, None)
         return _fail(f"error: {_os_error(err)}", EXIT_USAGE)
-    except KeyboardInterrupt:  # before or after the run, outside its step loop
-        return _fail("interrupted (SIGINT)", EXIT_SIGNAL["SIGINT"])
+    except KeyboardInterrupt as err:  # outside a run's step loop (e.g. a movie)
+        name = getattr(err, "signal_name", "SIGINT")
+        return _fail(f"interrupted ({name})", EXIT_SIGNAL[name])
     except RuntimeError as err:  # e.g. SolverInstability: the run went unstable
         return _fail(f"run failed: {err}", EXIT_FAILED)
     sys.stdout.write(text + "\n")

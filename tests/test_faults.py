@@ -225,21 +225,38 @@ def test_concurrent_runs_second_refused(tmp_path, capsys):
 
 
 def test_killed_writer_leaves_playable_partial_and_stale_lock(tmp_path, capsys):
-    """SIGKILL cannot be caught: the partial file still plays (status partial), and
-    the next run takes over the dead writer's lock."""
+    """SIGKILL cannot be caught: the partial file still plays (status partial); the
+    next run to the same --out keeps it (refused, naming it) unless --force, and
+    takes over the dead writer's lock."""
     out = tmp_path / "run.h5"
     proc = start_run(tmp_path, out)
     partial = out.with_name("run.h5.partial")
     wait_for(partial, proc)
     proc.kill()
     proc.communicate(timeout=30)
+    assert out.with_name("run.h5.lock").exists()
     stored = load_run(partial)
     assert stored.status == "partial" and len(stored.times) >= 1
     assert np.all(np.isfinite(stored.positions))
-    stored.storage.close()
-    code, _, err = call(
-        capsys, "run", SCENE, "--t-end", 0.1, "--grid-points", 16, "--out", out
+    kept = partial.read_bytes()
+    args = ["run", SCENE, "--t-end", 0.1, "--grid-points", 16, "--out", out]
+    code, stdout, err = call(capsys, *args)
+    assert code == 2 and stdout == ""
+    assert one_line(err) == (
+        f"bundling-pde: error: {partial}: exists (the states of an earlier run "
+        "that did not finish: play it, or move it away); give --force to replace it"
     )
+    assert partial.read_bytes() == kept and not out.exists()
+    code, played, err = call(capsys, "play", out, "--out", tmp_path / "p")
+    assert code == 2
+    assert one_line(err) == (
+        f"bundling-pde: error: run file {out} does not exist, but {partial} does "
+        "(the states of a run that did not finish, or is still running): play that "
+        "file"
+    )
+    code, played, err = call(capsys, "play", partial, "--out", tmp_path / "p")
+    assert code == 0 and strict(played)["status"] == "partial"
+    code, _, err = call(capsys, *args, "--force")
     assert code == 0, err
     assert load_run(out).status == "complete"
     assert not partial.exists() and not out.with_name("run.h5.lock").exists()

@@ -49,7 +49,8 @@ import numpy as np
 import plotly.graph_objects as go
 
 from ..model.scene import Scene
-from .storage import StoredRun
+from .safe_write import atomic_write
+from .trajectory import Trajectory, as_trajectory, frame_indices, limits
 
 MAX_FRAMES = 240
 """int: default largest number of states (frames) in a page"""
@@ -74,54 +75,6 @@ def _colors() -> list[str]:
     return [to_hex(c) for c in cycle]
 
 
-@dataclass
-class _Trajectory:
-    """What the view needs of a run: scene, times (T,), positions (T, N, 2, n)."""
-
-    scene: Scene
-    times: np.ndarray
-    positions: np.ndarray
-    source: str | None = None
-
-    @property
-    def bending_energy(self) -> np.ndarray:
-        from ..model.full import bending_energy
-
-        return np.array([bending_energy(p, self.scene.bases) for p in self.positions])
-
-
-def _trajectory(run) -> _Trajectory:
-    """A path, a :class:`~bundling_pde.io.storage.StoredRun` or (scene, times, positions)."""
-    if isinstance(run, tuple):
-        if len(run) != 3 or not isinstance(run[0], Scene):
-            raise TypeError(
-                "run must be a run file, a StoredRun or a tuple (scene, times, "
-                f"positions), got a tuple of {len(run)} items"
-            )
-        scene, times, positions = run
-        times = np.asarray(times, dtype=float)
-        positions = np.asarray(positions, dtype=float)
-        nf = scene.num_filaments
-        if positions.ndim != 4 or positions.shape[1:3] != (nf, 2):
-            raise ValueError(
-                f"positions must have shape (times, {nf}, 2, n), got {positions.shape}"
-            )
-        if times.shape != (len(positions),) or len(times) == 0:
-            raise ValueError(
-                f"times must have one entry per stored state ({len(positions)}), got "
-                f"shape {times.shape}"
-            )
-        return _Trajectory(scene, times, positions)
-    from .playback import open_run
-
-    opened = not isinstance(run, StoredRun)
-    stored = open_run(run)
-    source = str(stored.storage.filename)
-    if opened:
-        stored.storage.close()  # positions are in memory
-    return _Trajectory(stored.scene, stored.times, stored.positions, source)
-
-
 def html_frame_count(
     num_states: int, num_filaments: int, grid_points: int, max_frames: int
 ) -> int:
@@ -136,15 +89,7 @@ def html_frame_count(
     return int(min(num_states, max_frames, budget))
 
 
-def _frames(traj: _Trajectory, count: int) -> np.ndarray:
-    """Indices of the states shown, spread in the change of shape (playback's rule)."""
-    from .playback import _frame_indices
-
-    shim = StoredRun(traj.scene, None, traj.times, traj.positions, None)
-    return _frame_indices(shim, count, "change")
-
-
-def _title(scene: Scene, traj: _Trajectory) -> str:
+def _title(scene: Scene, traj: Trajectory) -> str:
     bu = ", ".join(f"{b:g}" for b in scene.bundling_number)
     if scene.repulsion_active:
         rep = f"repulsion k = {scene.repulsion.strength:g}, q = {scene.repulsion.q:g}"
@@ -185,43 +130,64 @@ def plot_run_3d(
         named by its index among them; ``fig.layout.meta`` holds the stored
         indices shown (``frame_indices``) and the stretch factor (``stretch``)
     """
-    fig, frames = _figure(_trajectory(run), max_frames, stretched)
+    fig, frames = figure_and_frames(as_trajectory(run), max_frames, stretched)
     fig.frames = frames
     return fig
 
 
-def _figure(
-    traj: _Trajectory, max_frames: int, stretched: bool
-) -> tuple[go.Figure, list[dict]]:
-    """The figure of :func:`plot_run_3d` without its frames, and the frames (dicts
-    of float32 arrays, left unvalidated so a page is written fast)."""
-    scene = traj.scene
-    eps_h = scene.eps_h
+@dataclass
+class _Data:
+    """The arrays a figure is drawn from (positions in units of L, float32)."""
+
+    traj: Trajectory
+    picks: np.ndarray
+    pos: np.ndarray
+    s: np.ndarray
+    energy: np.ndarray
+    colors: list[str]
+    log_time: bool
+
+    @property
+    def num_filaments(self) -> int:
+        return self.pos.shape[1]
+
+    def color(self, k: int) -> str:
+        return self.colors[k % len(self.colors)]
+
+
+def _data(traj: Trajectory, max_frames: int) -> _Data:
+    """The states shown (spread in the change of shape, playback's rule) and the
+    arrays of :class:`_Data`."""
     num, nf, _, n = traj.positions.shape
-    picks = _frames(traj, html_frame_count(num, nf, n, max_frames))
+    picks = frame_indices(traj, html_frame_count(num, nf, n, max_frames), "change")
     if len(picks) < num:
         _logger.info("html view: %d of %d stored states shown", len(picks), num)
-    pos = (traj.positions * eps_h).astype(np.float32)  # units of L
-    s = ((np.arange(n) + 0.5) / n).astype(np.float32)
-    energy = traj.bending_energy
     times = traj.times
-    bus = scene.bundling_number
-    colors = _colors()
     positive = times[times > 0]  # a log time axis when they span over a decade
-    log_time = bool(len(positive) > 1 and positive[0] < positive[-1] / 10)
+    return _Data(
+        traj,
+        picks,
+        (traj.positions * traj.scene.eps_h).astype(np.float32),
+        ((np.arange(n) + 0.5) / n).astype(np.float32),
+        traj.bending_energy,
+        _colors(),
+        bool(len(positive) > 1 and positive[0] < positive[-1] / 10),
+    )
 
-    fig = go.Figure()
-    first = pos[picks[0]]
-    for k in range(nf):  # traces 0..nf-1: the filaments (updated by frames)
-        color = colors[k % len(colors)]
+
+def _moving_traces(fig: go.Figure, d: _Data) -> None:
+    """Traces 0..N-1: the filaments; trace N: the energy markers at the time
+    shown (the traces the frames update)."""
+    bus, first = d.traj.scene.bundling_number, d.pos[d.picks[0]]
+    for k in range(d.num_filaments):
         fig.add_trace(
             go.Scatter3d(
                 x=first[k, 0],
                 y=first[k, 1],
-                z=s,
+                z=d.s,
                 mode="lines",
                 line={
-                    "color": color,
+                    "color": d.color(k),
                     "width": 6,
                     "dash": "dash" if bus[k] < 0 else "solid",
                 },
@@ -231,15 +197,14 @@ def _figure(
                 scene="scene",
             )
         )
-    nt = len(picks)
-    marker_trace = nf  # trace nf: the energy markers at the time shown
+    nf = d.num_filaments
     fig.add_trace(
         go.Scatter(
-            x=np.full(nf, times[picks[0]]),
-            y=energy[picks[0]],
+            x=np.full(nf, d.traj.times[d.picks[0]]),
+            y=d.energy[d.picks[0]],
             mode="markers",
             marker={
-                "color": [colors[k % len(colors)] for k in range(nf)],
+                "color": [d.color(k) for k in range(nf)],
                 "size": 11,
                 "line": {"color": "black", "width": 1},
             },
@@ -250,8 +215,14 @@ def _figure(
             yaxis="y",
         )
     )
-    for k in range(nf):  # static: the clamped bases, the energy curves
-        color = colors[k % len(colors)]
+
+
+def _static_traces(fig: go.Figure, d: _Data) -> None:
+    """The clamped bases and the energy curves of every filament."""
+    scene, times = d.traj.scene, d.traj.times
+    bus, eps_h = scene.bundling_number, scene.eps_h
+    shown = times > 0 if d.log_time else np.ones(len(times), bool)
+    for k in range(d.num_filaments):
         fig.add_trace(
             go.Scatter3d(
                 x=[scene.bases[k, 0] * eps_h],
@@ -259,7 +230,7 @@ def _figure(
                 z=[0.0],
                 mode="markers",
                 marker={
-                    "color": color,
+                    "color": d.color(k),
                     "size": 4,
                     "symbol": "x" if bus[k] < 0 else "circle",
                 },
@@ -271,10 +242,10 @@ def _figure(
         )
         fig.add_trace(
             go.Scatter(
-                x=times[times > 0] if log_time else times,
-                y=energy[times > 0, k] if log_time else energy[:, k],
+                x=times[shown],
+                y=d.energy[shown, k],
                 mode="lines",
-                line={"color": color, "dash": "dash" if bus[k] < 0 else "solid"},
+                line={"color": d.color(k), "dash": "dash" if bus[k] < 0 else "solid"},
                 legendgroup=str(k),
                 showlegend=False,
                 name=f"E_b, filament {k + 1}",
@@ -283,28 +254,28 @@ def _figure(
             )
         )
 
-    frames = []
-    for m, i in enumerate(picks):
+
+def _frame_list(d: _Data) -> list[dict]:
+    """One frame per state shown: new filament curves and energy markers."""
+    nf, times, frames = d.num_filaments, d.traj.times, []
+    for m, i in enumerate(d.picks):
         data = [
-            {"type": "scatter3d", "x": pos[i, k, 0], "y": pos[i, k, 1]}
+            {"type": "scatter3d", "x": d.pos[i, k, 0], "y": d.pos[i, k, 1]}
             for k in range(nf)
         ]
         data.append(
             {
                 "type": "scatter",
                 "x": np.full(nf, times[i], dtype=np.float32),
-                "y": energy[i].astype(np.float32),
+                "y": d.energy[i].astype(np.float32),
             }
         )
-        frames.append(
-            {"data": data, "traces": [*range(nf), marker_trace], "name": str(m)}
-        )
+        frames.append({"data": data, "traces": [*range(nf), nf], "name": str(m)})
+    return frames
 
-    # axes: fixed limits holding every state, z = s in [0, 1]
-    from .playback import _limits
 
-    (x0, x1), (y0, y1) = (map(float, lim) for lim in _limits(pos))
-    width = x1 - x0
+def _views(width: float) -> tuple[dict, dict, float]:
+    """The relayouts of the true and the stretched view, and the stretch factor."""
     stretch = 1.0 / width
     true_view = {
         "scene.aspectmode": "manual",
@@ -325,27 +296,36 @@ def _figure(
         "scene.camera": STRETCHED_CAMERA,
         "updatemenus[1].active": 1,
     }
-    note = (
-        f"showing {nt} of {num} stored states<br>(decimated in time, spread in the "
-        "change of shape)"
-        if nt < num
-        else f"all {num} stored states"
-    )
-    slider_steps = [
+    return true_view, stretched_view, stretch
+
+
+_IMMEDIATE = {"frame": {"duration": 0, "redraw": True}, "transition": {"duration": 0}}
+
+
+def _slider(d: _Data) -> dict:
+    """The time slider: one step per state shown."""
+    steps = [
         {
             "method": "animate",
-            "label": f"{times[i]:.3g}",
-            "args": [
-                [str(m)],
-                {
-                    "mode": "immediate",
-                    "frame": {"duration": 0, "redraw": True},
-                    "transition": {"duration": 0},
-                },
-            ],
+            "label": f"{d.traj.times[i]:.3g}",
+            "args": [[str(m)], {"mode": "immediate", **_IMMEDIATE}],
         }
-        for m, i in enumerate(picks)
+        for m, i in enumerate(d.picks)
     ]
+    return {
+        "active": 0,
+        "steps": steps,
+        "x": 0.2,
+        "len": 0.8,
+        "y": 0.0,
+        "yanchor": "top",
+        "pad": {"t": 40},
+        "currentvalue": {"prefix": "t / T_b = ", "font": {"size": 13}},
+    }
+
+
+def _buttons(true_view: dict, stretched_view: dict, stretched: bool) -> list[dict]:
+    """Play and pause; true proportions and stretched view."""
     play = [
         None,
         {
@@ -362,9 +342,74 @@ def _figure(
             "transition": {"duration": 0},
         },
     ]
-    fig.update_layout(
-        title={"text": _title(scene, traj), "font": {"size": 14}, "x": 0.02},
-        scene={
+    place = {"type": "buttons", "direction": "left", "x": 0.0, "xanchor": "left"}
+    return [
+        place
+        | {
+            "y": 0.0,
+            "yanchor": "top",
+            "pad": {"t": 50, "r": 10},
+            "showactive": False,
+            "buttons": [
+                {"label": "▶ play", "method": "animate", "args": play},
+                {"label": "❚❚ pause", "method": "animate", "args": pause},
+            ],
+        },
+        place
+        | {
+            "y": 1.0,
+            "yanchor": "top",
+            "active": 1 if stretched else 0,
+            "buttons": [
+                {
+                    "label": "true proportions",
+                    "method": "relayout",
+                    "args": [true_view],
+                },
+                {
+                    "label": "stretch x, y",
+                    "method": "relayout",
+                    "args": [stretched_view],
+                },
+            ],
+        },
+    ]
+
+
+def _annotations(d: _Data) -> list[dict]:
+    """The view's name (changed by the stretch button) and the note on units and
+    on the states shown."""
+    nt, num = len(d.picks), len(d.traj.times)
+    note = (
+        f"showing {nt} of {num} stored states<br>(decimated in time, spread in the "
+        "change of shape)"
+        if nt < num
+        else f"all {num} stored states"
+    )
+    paper = {"xref": "paper", "yref": "paper", "showarrow": False, "xanchor": "left"}
+    return [
+        paper
+        | {"text": "true proportions", "x": 0.0, "y": 0.9, "yanchor": "top"}
+        | {"font": {"size": 12}},
+        paper
+        | {"text": f"x, y, s in units of the length L;<br>{note}", "x": 0.64}
+        | {"y": 0.3, "align": "left", "font": {"size": 11}},
+    ]
+
+
+def _layout(d: _Data, stretched: bool) -> dict:
+    """The layout: axes holding every state (z = s in [0, 1]), the energy panel,
+    slider, buttons, annotations and ``meta``."""
+    (x0, x1), (y0, y1) = (map(float, lim) for lim in limits(d.pos))
+    width = x1 - x0
+    true_view, stretched_view, stretch = _views(width)
+    return {
+        "title": {
+            "text": _title(d.traj.scene, d.traj),
+            "font": {"size": 14},
+            "x": 0.02,
+        },
+        "scene": {
             "domain": {"x": [0.0, 0.56], "y": [0.0, 1.0]},
             "xaxis": {"range": [x0, x1], "title": {"text": "x / L"}},
             "yaxis": {"range": [y0, y1], "title": {"text": "y / L"}},
@@ -373,110 +418,53 @@ def _figure(
             "aspectratio": {"x": width, "y": width, "z": 1.0},
             "camera": TRUE_CAMERA,
         },
-        xaxis={
+        "xaxis": {
             "domain": [0.64, 1.0],
             "anchor": "y",
             "title": {"text": "t / T_b"},
-            "type": "log" if log_time else "linear",
+            "type": "log" if d.log_time else "linear",
         },
-        yaxis={
+        "yaxis": {
             "domain": [0.5, 0.95],
             "anchor": "x",
             "title": {"text": "bending energy E_b"},
         },
-        legend={"x": 0.64, "y": 0.2, "xanchor": "left", "yanchor": "top"},
-        annotations=[
-            {
-                "text": "true proportions",
-                "x": 0.0,
-                "y": 0.9,
-                "yanchor": "top",
-                "xref": "paper",
-                "yref": "paper",
-                "showarrow": False,
-                "xanchor": "left",
-                "font": {"size": 12},
-            },
-            {
-                "text": f"x, y, s in units of the length L;<br>{note}",
-                "x": 0.64,
-                "y": 0.3,
-                "xref": "paper",
-                "yref": "paper",
-                "showarrow": False,
-                "xanchor": "left",
-                "align": "left",
-                "font": {"size": 11},
-            },
-        ],
-        updatemenus=[
-            {
-                "type": "buttons",
-                "direction": "left",
-                "x": 0.0,
-                "y": 0.0,
-                "xanchor": "left",
-                "yanchor": "top",
-                "pad": {"t": 50, "r": 10},
-                "showactive": False,
-                "buttons": [
-                    {"label": "▶ play", "method": "animate", "args": play},
-                    {"label": "❚❚ pause", "method": "animate", "args": pause},
-                ],
-            },
-            {
-                "type": "buttons",
-                "direction": "left",
-                "x": 0.0,
-                "y": 1.0,
-                "xanchor": "left",
-                "yanchor": "top",
-                "active": 1 if stretched else 0,
-                "buttons": [
-                    {
-                        "label": "true proportions",
-                        "method": "relayout",
-                        "args": [true_view],
-                    },
-                    {
-                        "label": "stretch x, y",
-                        "method": "relayout",
-                        "args": [stretched_view],
-                    },
-                ],
-            },
-        ],
-        sliders=[
-            {
-                "active": 0,
-                "steps": slider_steps,
-                "x": 0.2,
-                "len": 0.8,
-                "y": 0.0,
-                "yanchor": "top",
-                "pad": {"t": 40},
-                "currentvalue": {"prefix": "t / T_b = ", "font": {"size": 13}},
-            }
-        ],
-        meta={
-            "frame_indices": [int(i) for i in picks],
+        "legend": {"x": 0.64, "y": 0.2, "xanchor": "left", "yanchor": "top"},
+        "annotations": _annotations(d),
+        "updatemenus": _buttons(true_view, stretched_view, stretched),
+        "sliders": [_slider(d)],
+        "meta": {
+            "frame_indices": [int(i) for i in d.picks],
             "stretch": stretch,
-            "stored_states": int(num),
+            "stored_states": len(d.traj.times),
             "views": {"true": true_view, "stretched": stretched_view},
         },
-        margin={"l": 10, "r": 20, "t": 60, "b": 20},
-        width=None,
-        height=None,
-    )
+        "margin": {"l": 10, "r": 20, "t": 60, "b": 20},
+        "width": None,
+        "height": None,
+    }
+
+
+def figure_and_frames(
+    traj: Trajectory, max_frames: int, stretched: bool
+) -> tuple[go.Figure, list[dict]]:
+    """The figure of :func:`plot_run_3d` without its frames, and the frames (dicts
+    of float32 arrays, left unvalidated so a page is written fast)."""
+    d = _data(traj, max_frames)
+    fig = go.Figure()
+    _moving_traces(fig, d)
+    _static_traces(fig, d)
+    fig.update_layout(**_layout(d, stretched))
     if stretched:
+        view = fig.layout.meta["views"]["stretched"]
         fig.update_layout(
-            scene_aspectratio=stretched_view["scene.aspectratio"],
-            scene_xaxis_title_text=stretched_view["scene.xaxis.title.text"],
-            scene_yaxis_title_text=stretched_view["scene.yaxis.title.text"],
+            scene_aspectratio=view["scene.aspectratio"],
+            scene_xaxis_title_text=view["scene.xaxis.title.text"],
+            scene_yaxis_title_text=view["scene.yaxis.title.text"],
         )
-        fig.layout.annotations[0].text = stretched_view["annotations[0].text"]
+        fig.layout.annotations[0].text = view["annotations[0].text"]
         fig.layout.scene.camera = STRETCHED_CAMERA
-    return fig, frames
+    return fig, _frame_list(d)
 
 
 _HASH_SCRIPT = """
@@ -504,6 +492,8 @@ def write_html(
     *,
     max_frames: int = MAX_FRAMES,
     stretched: bool = False,
+    overwrite: bool = True,
+    inputs=(),
 ) -> Path:
     """Write the figure of :func:`plot_run_3d` as one self-contained HTML page.
 
@@ -517,12 +507,17 @@ def write_html(
         path: the HTML file (folders created)
         max_frames (int): largest number of states shown
         stretched (bool): start with the transverse axes stretched
+        overwrite (bool): replace an existing page
+        inputs: files never to replace (the run file read is one already)
 
     Returns:
-        :class:`~pathlib.Path`: the file written
+        :class:`~pathlib.Path`: the file written (by the rule of
+        :func:`~bundling_pde.io.safe_write.atomic_write`)
     """
-    fig, frames = _figure(_trajectory(run), max_frames, stretched)
-    return _write(fig, frames, path)
+    traj = as_trajectory(run)
+    inputs = [*inputs, *([traj.source] if traj.source else [])]
+    fig, frames = figure_and_frames(traj, max_frames, stretched)
+    return write_page(fig, frames, path, overwrite=overwrite, inputs=inputs)
 
 
 def _typed_array(values: np.ndarray) -> dict:
@@ -531,12 +526,18 @@ def _typed_array(values: np.ndarray) -> dict:
     return {"dtype": "f4", "bdata": base64.b64encode(data).decode("ascii")}
 
 
-def _write(fig: go.Figure, frames: list[dict], path: str | Path) -> Path:
-    """Write `fig` with `frames` (see :func:`_figure`) as the page `path`."""
+def write_page(
+    fig: go.Figure,
+    frames: list[dict],
+    path: str | Path,
+    *,
+    overwrite: bool = True,
+    inputs=(),
+) -> Path:
+    """Write `fig` with `frames` (see :func:`figure_and_frames`) as the page `path`
+    (by the rule of :func:`~bundling_pde.io.safe_write.atomic_write`)."""
     import plotly.io as pio
 
-    path = Path(path)
-    path.parent.mkdir(parents=True, exist_ok=True)
     views = json.dumps(fig.layout.meta["views"], ensure_ascii=False)
     page = fig.to_dict()
     page["frames"] = [
@@ -549,6 +550,12 @@ def _write(fig: go.Figure, frames: list[dict], path: str | Path) -> Path:
         }
         for frame in frames
     ]
+    with atomic_write(path, overwrite=overwrite, inputs=inputs) as temp:
+        _write_plotly(pio, page, temp, views)
+    return Path(path)
+
+
+def _write_plotly(pio, page: dict, path: Path, views: str) -> None:
     pio.write_html(
         page,
         path,
@@ -562,48 +569,3 @@ def _write(fig: go.Figure, frames: list[dict], path: str | Path) -> Path:
         default_width="100%",
         default_height="100vh",
     )
-    return path
-
-
-def add_views(
-    run_file: str | Path,
-    result: dict,
-    *,
-    html: str | Path | None = None,
-    vtk: str | Path | None = None,
-) -> dict:
-    """Add the 3D page and the ParaView files to the result of
-    :func:`~bundling_pde.io.playback.play` (``bundling-pde play --html --vtk``).
-
-    `html` and `vtk` are `None` (not asked for), ``""`` (the default places
-    ``view.html`` and ``vtk/`` in the play folder ``result["out"]``) or a path.
-    Returns `result` with the files added and ``html_frames`` (states in the page),
-    ``html_seconds``, ``html_bytes`` and ``vtk_files`` (``.vtp`` written).
-    """
-    import time
-
-    from .vtk_export import write_vtk
-
-    out = Path(result["out"])
-    if html and Path(html).is_dir():
-        raise ValueError(f"html must be the page's file name, {html} is a folder")
-    if vtk and Path(vtk).exists() and not Path(vtk).is_dir():
-        raise ValueError(f"vtk must be a folder, {vtk} is a file")
-    traj = _trajectory(run_file)
-    run = (traj.scene, traj.times, traj.positions)
-    files = dict(result["files"])
-    extra = {}
-    if html is not None:
-        start = time.perf_counter()
-        fig, frames = _figure(traj, MAX_FRAMES, False)
-        page = _write(fig, frames, html or out / "view.html")
-        extra["html_seconds"] = round(time.perf_counter() - start, 3)
-        extra["html_frames"] = len(fig.layout.meta["frame_indices"])
-        extra["html_bytes"] = page.stat().st_size
-        files["html"] = str(page)
-    if vtk is not None:
-        name = Path(run_file).stem
-        pvd = write_vtk(run, vtk or out / "vtk", name=name)
-        files["vtk"] = str(pvd)
-        extra["vtk_files"] = len(traj.times)
-    return result | {"files": files} | extra

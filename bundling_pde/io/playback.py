@@ -1,8 +1,9 @@
 r"""Playback of stored runs: 3D snapshots, E_b(t), a distance kymograph and a movie.
 
-Works on any HDF5 file written through :func:`~bundling_pde.io.storage.run_storage`,
+Works on any HDF5 file written through :class:`~bundling_pde.io.storage.RunWriter`,
 i.e. by ``bundling-pde run --out FILE.h5`` or by ``solve_scene(storage_path=...)`` in a
-script. The kymograph shows the in-plane distance between filaments,
+script. Every file is written by the rule of :mod:`~bundling_pde.io.safe_write`: an
+existing one is replaced only with ``overwrite=True``, the run file read never. The kymograph shows the in-plane distance between filaments,
 
 .. math::
     d(s, t) = \min_{i < j} |\mathbf{r}_i(s, t) - \mathbf{r}_j(s, t)|,
@@ -20,6 +21,7 @@ Command line::
    :nosignatures:
 
    play
+   add_views
    kymograph_data
    plot_kymograph
    plot_snapshots
@@ -35,7 +37,6 @@ from typing import Any
 import numpy as np
 
 from ..analysis.diagnostics import classify_regime, min_distance, pair_distances
-from .html_view import plot_run_3d, write_html  # noqa: F401  (interactive 3D view)
 from .plotting import (
     COLORS,
     plot_bending_energy,
@@ -43,28 +44,16 @@ from .plotting import (
     plt,  # pyplot, after plotting chose the headless backend
     save_figure,
 )
-from .storage import StoredRun, load_run
+from .safe_write import atomic_write, check_target
+from .storage import StoredRun
+from .trajectory import frame_indices as _frame_indices
+from .trajectory import limits as _limits
+from .trajectory import open_run
 
 MAX_FRAMES = 60
 """int: default largest number of movie frames"""
 SNAPSHOTS = 4
 """int: default number of 3D snapshots"""
-
-
-def open_run(run_file: str | Path | StoredRun) -> StoredRun:
-    """The stored run in `run_file` (a path, or an already loaded run).
-
-    Raises:
-        ValueError: if the file is missing, damaged, was not written by
-            bundling_pde or holds no stored state
-    """
-    if isinstance(run_file, StoredRun):
-        return run_file
-    path = Path(run_file)
-    stored = load_run(path)
-    if len(stored.times) == 0:
-        raise ValueError(f"run file {path} holds no stored states")
-    return stored
 
 
 def kymograph_data(
@@ -171,14 +160,6 @@ def _snapshot_indices(stored: StoredRun, times, count: int = SNAPSHOTS) -> np.nd
     return np.unique([int(np.argmin(np.abs(t - x))) for x in times])
 
 
-def _limits(positions: np.ndarray) -> tuple[tuple[float, float], tuple[float, float]]:
-    """Square x and y limits holding every filament at every time."""
-    x, y = positions[..., 0, :], positions[..., 1, :]
-    cx, cy = (x.max() + x.min()) / 2, (y.max() + y.min()) / 2
-    half = 0.55 * max(x.max() - x.min(), y.max() - y.min(), 1e-3)
-    return (cx - half, cx + half), (cy - half, cy + half)
-
-
 def plot_snapshots(stored: StoredRun, fig=None, *, times=None):
     """3D shapes at a few stored times (default: four, log-spaced up to the end).
 
@@ -202,41 +183,6 @@ def plot_snapshots(stored: StoredRun, fig=None, *, times=None):
     return fig, stored.times[picks]
 
 
-def _frame_indices(
-    stored: StoredRun, max_frames: int, spacing: str = "change"
-) -> np.ndarray:
-    """Indices of the stored states shown in the movie (first and last included).
-
-    ``"time"`` spreads them evenly in time; ``"change"`` evenly in the accumulated
-    change of shape (sum of the rms displacement between stored states), topped up
-    with evenly timed states, so a run that settles early still shows its motion.
-    """
-    num = len(stored.times)
-    if spacing not in ("change", "time"):
-        raise ValueError(f"spacing must be 'change' or 'time', got {spacing!r}")
-    count = min(num, max_frames)
-
-    def evenly(m):
-        return np.unique(np.linspace(0, num - 1, m).round().astype(int))
-
-    if spacing == "time" or num < 2:
-        return evenly(count)
-    steps = np.sqrt(np.mean(np.diff(stored.positions, axis=0) ** 2, axis=(1, 2, 3)))
-    progress = np.concatenate([[0], np.cumsum(steps)])
-    if progress[-1] == 0:
-        return evenly(count)
-    targets = np.linspace(0, progress[-1], count)
-    picks = np.unique(np.searchsorted(progress, targets).clip(0, num - 1))
-    for m in range(count - len(picks), num + 1):  # top up with evenly timed states
-        both = np.union1d(picks, evenly(m))
-        if len(both) >= count:
-            added = np.setdiff1d(both, picks)
-            excess = len(both) - count  # drop that many of the added, spread out
-            drop = added[np.linspace(0, len(added) - 1, excess).round().astype(int)]
-            return np.setdiff1d(both, drop[:excess]) if excess else both
-    return picks
-
-
 def write_movie(
     stored: StoredRun | str | Path,
     path: str | Path,
@@ -245,6 +191,8 @@ def write_movie(
     max_frames: int = MAX_FRAMES,
     dpi: int = 80,
     spacing: str = "change",
+    overwrite: bool = True,
+    inputs=(),
 ) -> Path:
     """Write a movie of the filaments moving: 3D view and view from above (x, y).
 
@@ -261,9 +209,12 @@ def write_movie(
         max_frames (int): largest number of frames
         dpi (int): resolution of the frames
         spacing (str): ``"change"`` or ``"time"``, see above
+        overwrite (bool): replace an existing movie
+        inputs: files never to replace (the run file read is one already)
 
     Returns:
-        :class:`~pathlib.Path`: the file written (``.mp4`` or ``.gif``)
+        :class:`~pathlib.Path`: the file written (``.mp4`` or ``.gif``), put in
+        place only once complete (:func:`~bundling_pde.io.safe_write.atomic_write`)
     """
     import matplotlib
 
@@ -271,23 +222,27 @@ def write_movie(
         raise ValueError(f"fps must be an integer >= 1, got {fps}")
     if not (isinstance(max_frames, int | np.integer) and max_frames >= 1):
         raise ValueError(f"max_frames must be an integer >= 1, got {max_frames}")
-    opened = not isinstance(stored, StoredRun)
     stored = open_run(stored)
-    if opened:
-        stored.storage.close()  # positions are in memory
+    inputs = [*inputs, *_sources(stored)]
     frames = _frame_indices(stored, max_frames, spacing)
     path, writer, ffmpeg = _movie_writer(Path(path), fps)
-    path.parent.mkdir(parents=True, exist_ok=True)
+    check_target(path, overwrite=overwrite, inputs=inputs, what="movie")
     fig, draw = _movie_figure(stored, frames[0])
     rc = {"animation.ffmpeg_path": ffmpeg} if ffmpeg else {}
     try:  # the writer directly: FuncAnimation.save would draw every frame twice
-        with matplotlib.rc_context(rc), writer.saving(fig, path, dpi):
-            for i in frames:
-                draw(i)
-                writer.grab_frame()
+        with atomic_write(path, overwrite=overwrite, inputs=inputs) as temp:
+            with matplotlib.rc_context(rc), writer.saving(fig, temp, dpi):
+                for i in frames:
+                    draw(i)
+                    writer.grab_frame()
     finally:
         plt.close(fig)
     return path
+
+
+def _sources(stored: StoredRun) -> list[Path]:
+    """The run file `stored` was read from (never to be written), if any."""
+    return [] if stored.path is None else [stored.path]
 
 
 def _movie_writer(path: Path, fps: int):
@@ -366,6 +321,7 @@ def play(
     times=None,
     pair: tuple[int, int] | None = None,
     max_frames: int = MAX_FRAMES,
+    overwrite: bool = True,
 ) -> dict[str, Any]:
     """Draw a stored run: snapshots, E_b(t), the kymograph and (optionally) a movie.
 
@@ -380,6 +336,8 @@ def play(
         times: times of the 3D snapshots (default four, log-spaced)
         pair (tuple): filaments of the kymograph (default: closest pair at each s)
         max_frames (int): largest number of movie frames
+        overwrite (bool): replace pictures that exist (else FileExistsError before
+            anything is drawn); the run file is never replaced
 
     Returns:
         dict: JSON-ready: ``status`` of the run file (``"complete"``,
@@ -389,14 +347,16 @@ def play(
         ``min_distance_final``, ``regime_final``, ``movie_frames`` and
         ``movie_seconds`` (wall time to write it)
     """
-    opened = not isinstance(run_file, StoredRun)
     if out_dir is not None:
         _check_out_dir(Path(out_dir))
     stored = open_run(run_file)
-    source = Path(stored.storage.filename)
+    source = stored.path
     out_dir = Path(out_dir) if out_dir is not None else default_out_dir(source)
     _check_out_dir(out_dir)
-    files, shown = _draw_pictures(stored, out_dir, times=times, pair=pair)
+    rule = {"overwrite": overwrite, "inputs": _sources(stored)}
+    for name in picture_names(stored.positions.shape[1], movie=movie):
+        check_target(out_dir / name, what="picture", **rule)
+    files, shown = _draw_pictures(stored, out_dir, times=times, pair=pair, **rule)
     result = {
         "run_file": str(source),
         "status": stored.status,
@@ -407,30 +367,42 @@ def play(
     }
     if movie:
         start = time.perf_counter()
-        files["movie"] = str(
-            write_movie(stored, out_dir / "movie.mp4", max_frames=max_frames)
+        movie_file = write_movie(
+            stored, out_dir / "movie.mp4", max_frames=max_frames, **rule
         )
+        files["movie"] = str(movie_file)
         result["movie_seconds"] = round(time.perf_counter() - start, 3)
         result["movie_frames"] = len(_frame_indices(stored, max_frames))
-    if opened:
-        stored.storage.close()
+    if stored.dropped:
+        result["dropped_states"] = stored.dropped
     return result
 
 
-def _draw_pictures(stored: StoredRun, out_dir: Path, *, times, pair):
+def picture_names(num_filaments: int, *, movie: bool = False) -> list[str]:
+    """The files :func:`play` writes into its folder."""
+    names = ["snapshots.png", "bending_energy.png"]
+    if num_filaments >= 2:
+        names.append("kymograph.png")
+    if movie:
+        names.append(_movie_writer(Path("movie.mp4"), 12)[0].name)
+    return names
+
+
+def _draw_pictures(stored: StoredRun, out_dir: Path, *, times, pair, **rule):
     """Write snapshots, E_b(t) and (two or more filaments) the kymograph; return
     the files written and the snapshot times."""
     files = {}
     fig, shown = plot_snapshots(stored, times=times)
-    files["snapshots"] = str(save_figure(fig, out_dir / "snapshots.png"))
+    files["snapshots"] = str(save_figure(fig, out_dir / "snapshots.png", **rule))
     fig, ax = plt.subplots(figsize=(5, 3.5))
     plot_bending_energy(stored.times, stored.bending_energy, ax)
     ax.legend(fontsize=7)
-    files["bending_energy"] = str(save_figure(fig, out_dir / "bending_energy.png"))
+    energy = save_figure(fig, out_dir / "bending_energy.png", **rule)
+    files["bending_energy"] = str(energy)
     if stored.positions.shape[1] >= 2:
         fig, ax = plt.subplots(figsize=(6, 3.5))
         plot_kymograph(stored, ax, pair=pair)
-        files["kymograph"] = str(save_figure(fig, out_dir / "kymograph.png"))
+        files["kymograph"] = str(save_figure(fig, out_dir / "kymograph.png", **rule))
     return files, shown
 
 
@@ -452,6 +424,80 @@ def _stored_summary(stored: StoredRun) -> dict[str, Any]:
     }
 
 
-def cli_play(args) -> dict[str, Any]:
-    """``bundling-pde play``: `args.run_file`, `args.out` (folder), `args.movie`."""
-    return play(args.run_file, args.out, movie=bool(args.movie))
+def add_views(
+    run_file: str | Path,
+    result: dict,
+    *,
+    html: str | Path | None = None,
+    vtk: str | Path | None = None,
+    overwrite: bool = True,
+) -> dict:
+    """Add the 3D page and the ParaView files to the result of :func:`play`
+    (``bundling-pde play --html --vtk``).
+
+    `html` and `vtk` are `None` (not asked for), ``""`` (the default places
+    ``view.html`` and ``vtk/`` in the play folder ``result["out"]``) or a path.
+    Every target is checked (:func:`view_targets`) before anything is written.
+    Returns `result` with the files added and ``html_frames`` (states in the page),
+    ``html_seconds``, ``html_bytes`` and ``vtk_files`` (``.vtp`` written).
+    """
+    from .html_view import MAX_FRAMES as HTML_FRAMES
+    from .html_view import figure_and_frames, write_page
+    from .trajectory import as_trajectory
+    from .vtk_export import write_vtk
+
+    traj = as_trajectory(run_file)
+    page, pvd_dir = view_targets(
+        run_file, result["out"], html=html, vtk=vtk, overwrite=overwrite,
+        num_states=len(traj.times),
+    )  # fmt: skip
+    rule = {"overwrite": overwrite, "inputs": [run_file]}
+    files, extra = dict(result["files"]), {}
+    if page is not None:
+        start = time.perf_counter()
+        fig, frames = figure_and_frames(traj, HTML_FRAMES, False)
+        page = write_page(fig, frames, page, **rule)
+        extra["html_seconds"] = round(time.perf_counter() - start, 3)
+        extra["html_frames"] = len(fig.layout.meta["frame_indices"])
+        extra["html_bytes"] = page.stat().st_size
+        files["html"] = str(page)
+    if pvd_dir is not None:
+        run = (traj.scene, traj.times, traj.positions)
+        pvd = write_vtk(run, pvd_dir, name=Path(run_file).stem, **rule)
+        files["vtk"] = str(pvd)
+        extra["vtk_files"] = len(traj.times)
+    return result | {"files": files} | extra
+
+
+def view_targets(
+    run_file: str | Path,
+    out_dir: str | Path,
+    *,
+    html: str | Path | None,
+    vtk: str | Path | None,
+    overwrite: bool,
+    num_states: int | None = None,
+) -> tuple[Path | None, Path | None]:
+    """The page and the ParaView folder :func:`add_views` writes, checked by the
+    write rule (raises as :func:`~bundling_pde.io.safe_write.check_target`).
+
+    `num_states` (when known) names every ``.vtp`` file; otherwise the ``.pvd``
+    and any ``.vtp`` of the run's name already in the folder are checked.
+    """
+    from .vtk_export import vtk_file_names
+
+    out = Path(out_dir)
+    rule = {"overwrite": overwrite, "inputs": [run_file]}
+    if html and Path(html).is_dir():
+        raise ValueError(f"html must be the page's file name, {html} is a folder")
+    if vtk and Path(vtk).exists() and not Path(vtk).is_dir():
+        raise ValueError(f"vtk must be a folder, {vtk} is a file")
+    page = None
+    if html is not None:
+        page = check_target(html or out / "view.html", what="page", **rule)
+    folder = None
+    if vtk is not None:
+        folder = Path(vtk) if vtk else out / "vtk"
+        for name in vtk_file_names(folder, Path(run_file).stem, num_states):
+            check_target(folder / name, what="ParaView file", **rule)
+    return page, folder

@@ -237,7 +237,7 @@ def plot_scene_side(scene, ax=None):
     return ax
 
 
-def show_scene(scene_file, out_png) -> Path:
+def show_scene(scene_file, out_png, *, overwrite: bool = True) -> Path:
     """Draw a scene file (TOML) as side and top views into `out_png`.
 
     What a user wants to see of a scene before running it (and the paper's Figs. 2
@@ -245,7 +245,9 @@ def show_scene(scene_file, out_png) -> Path:
 
     Args:
         scene_file (str or :class:`~pathlib.Path`): the scene (TOML)
-        out_png (str or :class:`~pathlib.Path`): the picture to write
+        out_png (str or :class:`~pathlib.Path`): the picture to write (never the
+            scene file, see :func:`save_figure`)
+        overwrite (bool): replace an existing picture
 
     Returns:
         :class:`~pathlib.Path`: the picture written
@@ -263,13 +265,28 @@ def show_scene(scene_file, out_png) -> Path:
     plot_scene_side(scene, side)
     plot_scene(scene, top)
     fig.suptitle(f"scene {Path(scene_file).name}", fontsize=9, y=1.03)
-    return save_figure(fig, out_png)
+    return save_figure(fig, out_png, overwrite=overwrite, inputs=[scene_file])
 
 
-def save_figure(fig, path: str | Path) -> Path:
-    """Save `fig` to `path` (folders created) and close it."""
-    path = Path(path)
-    path.parent.mkdir(parents=True, exist_ok=True)
-    fig.savefig(path, dpi=110, bbox_inches="tight")
-    plt.close(fig)
-    return path
+def save_figure(fig, path: str | Path, *, overwrite: bool = True, inputs=()) -> Path:
+    """Save `fig` to `path` (folders created) and close it.
+
+    Written by the rule of :func:`~bundling_pde.io.safe_write.atomic_write`: to a
+    temporary beside `path`, renamed into place when complete; never onto one of
+    `inputs`, a device or a FIFO.
+
+    Args:
+        fig: the matplotlib figure
+        path: the picture (its suffix chooses the format)
+        overwrite (bool): replace an existing file (scripts rerun into ``output/``)
+        inputs: files never to replace (e.g. the scene or run file drawn)
+    """
+    from .safe_write import atomic_write
+
+    kind = Path(path).suffix[1:].lower() or matplotlib.rcParams["savefig.format"]
+    try:
+        with atomic_write(path, overwrite=overwrite, inputs=inputs) as temp:
+            fig.savefig(temp, format=kind, dpi=110, bbox_inches="tight")
+    finally:
+        plt.close(fig)
+    return Path(path)

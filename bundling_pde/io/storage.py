@@ -12,7 +12,15 @@ Writing never loses data (:class:`RunWriter`):
   format first, so any file that exists is a playable run; every stored state is
   flushed and the file closed between states;
 - a lock file ``NAME.lock``, created exclusively, refuses a second writer of the
-  same target while the first runs;
+  same target while the first runs; it records the writer's process id, start time
+  and command line, and is taken over when that process is gone or the id now
+  belongs to another program (a reused id, e.g. after a container restart);
+- a ``NAME.partial`` left by a writer that died (``kill -9``) holds its states and
+  is kept: a new run to `path` refuses to start unless `overwrite`;
+- the target is checked by :func:`~bundling_pde.io.safe_write.check_target`
+  (never an input, never a device or FIFO, a trailing ``/`` is a folder), and a
+  full disk or file-size limit ends the run with one :class:`OSError` naming the
+  file and the cause, the target left as it was;
 - only at the end is the temporary file renamed over the target (atomically, with
   :func:`os.replace`): a complete run (``status = "complete"``) or one ended early by
   a signal or a wall-time budget (``"interrupted"``, holding the states reached). A
@@ -25,7 +33,7 @@ Writing never loses data (:class:`RunWriter`):
    RunFileTracker
    load_run
    StoredRun
-   run_storage
+   partial_path
 """
 
 from __future__ import annotations
@@ -33,26 +41,69 @@ from __future__ import annotations
 import contextlib
 import errno
 import json
+import logging
 import os
+import time
 from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
-from pde import FileStorage
 from pde.trackers.base import TrackerBase
 
-from ..model.factory import make_pde
+from ..model.factory import make_grid, make_pde
 from ..model.scene import Scene
+from .run_lock import RunLock
+from .safe_write import TargetExistsError, check_target, disk_error
 
 FORMAT = "bundling_pde.run/1"
-"""str: identifies files written by :class:`RunWriter` and :func:`run_storage`"""
+"""str: identifies files written by :class:`RunWriter`"""
 STATUSES = ("partial", "complete", "interrupted")
 """tuple: values of a run file's ``status``: still being written (or the writer
 died), reached its end, ended early on request"""
+ROOM = 65536
+"""int: bytes beyond a state's size a write must find free (HDF5 metadata)"""
+READ_RETRY = 2.0
+"""float: seconds a reader retries a ``.partial`` that is being written"""
+
+_logger = logging.getLogger(__name__)
 
 
 def _attr(value) -> str:
     return json.dumps(value)
+
+
+def partial_path(path: str | Path) -> Path:
+    """The temporary run file ``NAME.partial`` of the run file `path`."""
+    path = Path(path)
+    return path.with_name(path.name + ".partial")
+
+
+def lock_path(path: str | Path) -> Path:
+    """The lock file ``NAME.lock`` of the run file `path`."""
+    path = Path(path)
+    return path.with_name(path.name + ".lock")
+
+
+def _check_room(path: Path, needed: int) -> None:
+    """Raise OSError (EFBIG or ENOSPC) if writing `needed` more bytes to `path`
+    would pass the file-size limit or fill the disk.
+
+    HDF5 cannot recover from a failed write (closing the file then crashes the
+    interpreter), so the room is checked before each write instead.
+    """
+    import resource
+
+    size = path.stat().st_size if path.exists() else 0
+    limit = resource.getrlimit(resource.RLIMIT_FSIZE)[0]
+    code = None
+    if limit != resource.RLIM_INFINITY and size + needed + ROOM > limit:
+        code = errno.EFBIG
+    else:
+        disk = os.statvfs(path.parent)
+        if disk.f_bavail * disk.f_frsize < needed + ROOM:
+            code = errno.ENOSPC
+    if code is not None:
+        raise OSError(code, os.strerror(code), str(path))
 
 
 class RunFileTracker(TrackerBase):
@@ -60,7 +111,9 @@ class RunFileTracker(TrackerBase):
 
     HDF5's own file locking is off for the writer (:class:`RunWriter`'s lock file
     keeps writers apart), so a reader holding the file open, e.g. ``bundling-pde
-    play NAME.partial`` during the run, cannot make the run fail.
+    play NAME.partial`` during the run, cannot make the run fail. Before each write
+    the room left (file-size limit, free disk) is checked; too little raises
+    :class:`OSError` (``EFBIG``, ``ENOSPC``) before HDF5 touches the file.
 
     Args:
         path: the HDF5 file (created by :meth:`initialize`, truncated)
@@ -82,16 +135,17 @@ class RunFileTracker(TrackerBase):
         import h5py
         import pde
 
-        with h5py.File(self.path, "w", locking=False) as f:
-            attrs = self.info | {
-                "status": "partial",
-                "package_version": pde.__version__,
-                "field_attributes": field.attributes_serialized,
-            }
-            for key, value in attrs.items():
-                f.attrs[key] = _attr(value)
+        attrs = self.info | {
+            "status": "partial",
+            "package_version": pde.__version__,
+            "field_attributes": field.attributes_serialized,
+        }
+        text = {key: _attr(value) for key, value in attrs.items()}
+        _check_room(self.path, sum(map(len, text.values())) + field.data.nbytes)
+        with h5py.File(self.path, "w-", locking=False) as f:
+            for key, value in text.items():
+                f.attrs[key] = value
             shape = field.data.shape
-            opts = {"chunks": (1, *shape), "compression": "gzip"}
             f.create_dataset(
                 "times", shape=(0,), maxshape=(None,), chunks=(1,), dtype="f8"
             )
@@ -100,7 +154,8 @@ class RunFileTracker(TrackerBase):
                 shape=(0, *shape),
                 maxshape=(None, *shape),
                 dtype=field.data.dtype,
-                **opts,
+                chunks=(1, *shape),
+                compression="gzip",
             )
         return super().initialize(field, info)
 
@@ -112,6 +167,7 @@ class RunFileTracker(TrackerBase):
         """Append one state; the file is consistent again when this returns."""
         import h5py
 
+        _check_room(self.path, np.asarray(data).nbytes + 8)
         with h5py.File(self.path, "a", locking=False) as f:
             k = self.count
             f["data"].resize(k + 1, axis=0)
@@ -128,39 +184,12 @@ class RunFileTracker(TrackerBase):
 
         if status not in STATUSES:
             raise ValueError(f"status must be one of {STATUSES}, got {status!r}")
+        _check_room(self.path, 4096)
         with h5py.File(self.path, "a", locking=False) as f:
             f.attrs["status"] = _attr(status)
             for key, value in extra.items():
                 f.attrs[key] = _attr(value)
             f.flush()
-
-
-def _lock_owner_alive(lock: Path) -> bool:
-    """Whether the process named in `lock` still runs (False if unreadable)."""
-    try:
-        pid = int(lock.read_text().split()[0])
-    except (OSError, ValueError, IndexError):
-        return False
-    if pid == os.getpid():
-        return True
-    try:
-        os.kill(pid, 0)
-    except ProcessLookupError:
-        return False
-    except PermissionError:
-        return True
-    return True
-
-
-def _check_parent(path: Path) -> None:
-    """Raise NotADirectoryError if a component above `path` is not a folder."""
-    for parent in path.parents:
-        if parent.exists():
-            if not parent.is_dir():
-                raise NotADirectoryError(
-                    errno.ENOTDIR, f"{parent} is a file, not a folder", str(path)
-                )
-            return
 
 
 class RunWriter:
@@ -175,15 +204,17 @@ class RunWriter:
         path: the run file to write
         scene (:class:`~bundling_pde.model.scene.Scene`): the scene being solved
         reduced (bool): whether the state is the reduced ring (filament 1 only)
-        overwrite (bool): replace an existing `path` (otherwise FileExistsError)
+        overwrite (bool): replace an existing `path`, and a ``NAME.partial`` left
+            by a writer that died
         protect: files that must never be replaced (e.g. the scene file), even
             with `overwrite`
 
     Raises:
-        FileExistsError: `path` exists and `overwrite` is False, or another run
-            holds its lock
+        FileExistsError: `path` (or its ``NAME.partial``) exists and `overwrite`
+            is False, or another run holds its lock
         ValueError: `path` is one of the `protect` files
-        OSError: `path` is a folder, under a file, or cannot be written
+        OSError: `path` is a folder, under a file, not a regular file, or cannot
+            be written
     """
 
     def __init__(
@@ -195,6 +226,7 @@ class RunWriter:
         overwrite: bool = True,
         protect=(),
     ):
+        self.raw = os.fspath(path)
         self.path = Path(path)
         self.info = {
             "format": FORMAT,
@@ -203,39 +235,24 @@ class RunWriter:
         }
         self.overwrite = overwrite
         self.protect = [Path(p) for p in protect]
-        self.temp = self.path.with_name(self.path.name + ".partial")
-        self.lock = self.path.with_name(self.path.name + ".lock")
+        self.temp = partial_path(self.path)
+        self.lock = RunLock(lock_path(self.path), self.path)
         self._tracker: RunFileTracker | None = None
-        self._locked = False
         self.status: str | None = None
 
     def check(self) -> None:
         """Raise if `path` may not be written (see the class docstring)."""
-        path = self.path
-        for other in self.protect:
-            same = path.resolve() == other.resolve()
-            with contextlib.suppress(OSError):
-                same = same or os.path.samefile(path, other)
-            if same:
-                raise ValueError(
-                    f"--out {path} is the scene file {other}: refusing to overwrite "
-                    "it (even with --force)"
-                )
-        _check_parent(path)
-        if path.is_dir():
-            raise IsADirectoryError(
-                errno.EISDIR, "is a folder; give a file name for the run", str(path)
-            )
-        if path.exists() and not self.overwrite:
-            raise FileExistsError(
-                errno.EEXIST, "exists; give --force to replace it", str(path)
-            )
+        check_target(
+            self.raw, overwrite=self.overwrite, inputs=self.protect, what="run file"
+        )
+        for side in (self.temp, self.lock.path):  # never a device, FIFO, input
+            check_target(side, overwrite=True, inputs=self.protect)
 
     def __enter__(self) -> RunWriter:
         self.check()
         try:
             self.path.parent.mkdir(parents=True, exist_ok=True)
-            self._acquire_lock()
+            self.lock.acquire()
         except FileExistsError:
             raise
         except OSError as err:
@@ -245,35 +262,24 @@ class RunWriter:
                 str(self.path),
             ) from None
         try:
-            self.temp.unlink(missing_ok=True)  # left by a writer that died
+            self._keep_partial()
         except BaseException:
-            self._release_lock()
+            self.lock.release()
             raise
         return self
 
-    def _acquire_lock(self) -> None:
-        for _ in range(2):
-            try:
-                fd = os.open(self.lock, os.O_CREAT | os.O_EXCL | os.O_WRONLY, 0o644)
-            except FileExistsError:
-                if _lock_owner_alive(self.lock):
-                    raise FileExistsError(
-                        errno.EEXIST,
-                        f"is being written by another run (lock file {self.lock})",
-                        str(self.path),
-                    ) from None
-                self.lock.unlink(missing_ok=True)  # stale: its writer died
-                continue
-            with os.fdopen(fd, "w") as f:
-                f.write(f"{os.getpid()}\n")
-            self._locked = True
+    def _keep_partial(self) -> None:
+        """Refuse to start over a ``NAME.partial`` of a writer that died (it holds
+        that run's states), unless `overwrite`; with it, remove the file."""
+        if not os.path.lexists(self.temp):
             return
-        raise FileExistsError(errno.EEXIST, "lock could not be taken", str(self.lock))
-
-    def _release_lock(self) -> None:
-        if self._locked:
-            self.lock.unlink(missing_ok=True)
-            self._locked = False
+        if not self.overwrite:
+            raise TargetExistsError(
+                self.temp,
+                " (the states of an earlier run that did not finish: play it, or "
+                "move it away)",
+            )
+        self.temp.unlink()
 
     def tracker(self, interval=0.05) -> RunFileTracker:
         """The py-pde tracker storing states into the temporary file."""
@@ -298,6 +304,7 @@ class RunWriter:
         tracker.set_status(status, **extra)
         with open(self.temp, "rb") as f:
             os.fsync(f.fileno())
+        check_target(self.raw, overwrite=True, inputs=self.protect)  # still safe?
         os.replace(self.temp, self.path)
         with contextlib.suppress(OSError):  # make the rename durable
             dir_fd = os.open(self.path.parent, os.O_RDONLY)
@@ -313,24 +320,12 @@ class RunWriter:
             with contextlib.suppress(OSError):
                 self.temp.unlink(missing_ok=True)  # only left when not finished
         finally:
-            self._release_lock()
-
-
-def run_storage(path: str | Path, scene: Scene, *, reduced: bool) -> FileStorage:
-    """A plain py-pde FileStorage at `path` that records `scene` alongside the states.
-
-    Writes in place (no temporary file, no lock); :class:`RunWriter` is the safe way
-    and what :func:`~bundling_pde.io.run.solve_scene` uses.
-
-    Args:
-        path: the HDF5 file to write (truncated on first write)
-        scene (:class:`~bundling_pde.model.scene.Scene`): the scene being solved
-        reduced (bool): whether the state is the reduced ring (filament 1 only)
-    """
-    path = Path(path)
-    path.parent.mkdir(parents=True, exist_ok=True)
-    info = {"format": FORMAT, "scene": scene.to_dict(), "reduced": bool(reduced)}
-    return FileStorage(path, info=info, write_mode="truncate_once")
+            self.lock.release()
+        if isinstance(exc, OSError) and exc.errno not in (None, errno.EEXIST):
+            cause = disk_error(exc, self.path)
+            if cause is not None:
+                raise cause from None
+        return None
 
 
 @dataclass
@@ -342,18 +337,38 @@ class StoredRun:
         eq: the PDE that was solved (full or reduced)
         times (:class:`numpy.ndarray`): the stored times
         positions (:class:`numpy.ndarray`): shape (times, N, 2, n)
-        storage (:class:`~pde.storage.FileStorage`): the underlying py-pde storage
+        path (:class:`~pathlib.Path` or None): the run file
         status (str): ``"complete"``, ``"interrupted"`` (ended early on request)
-            or ``"partial"`` (its writer died); files without a status count as
-            complete
+            or ``"partial"`` (being written, or its writer died); files without a
+            status count as complete
+        dropped (int): stored states left out because they hold non-finite
+            values or times out of order (the states after them are left out too)
     """
 
     scene: Scene
     eq: object
     times: np.ndarray
     positions: np.ndarray
-    storage: FileStorage
+    path: Path | None = None
     status: str = "complete"
+    dropped: int = 0
+
+    @property
+    def storage(self):
+        """:class:`~pde.storage.FileStorage`: the file opened by py-pde (read only;
+        opened on first use, closed by :meth:`close`)."""
+        if getattr(self, "_storage", None) is None:
+            from pde import FileStorage
+
+            self._storage = FileStorage(self.path, write_mode="readonly")
+        return self._storage
+
+    def close(self) -> None:
+        """Close the py-pde storage if :attr:`storage` opened it."""
+        storage = getattr(self, "_storage", None)
+        if storage is not None:
+            storage.close()
+            self._storage = None
 
     @property
     def bending_energy(self) -> np.ndarray:
@@ -369,83 +384,146 @@ class StoredRun:
         return (np.arange(n) + 0.5) / n
 
 
-def _check_run_file(path: Path) -> tuple[int, str]:
-    """Raise ValueError unless `path` is a readable run file of bundling_pde.
+def _being_written(path: Path) -> bool:
+    """Whether `path` is a ``NAME.partial`` whose writer holds ``NAME.lock``."""
+    if not path.name.endswith(".partial"):
+        return False
+    return lock_path(path.with_name(path.name[: -len(".partial")])).exists()
 
-    Checked with h5py before py-pde opens the file, since py-pde's FileStorage logs
-    a warning before failing on some foreign HDF5 files (the command line's error
-    stays one line).
 
-    Returns:
-        the number of complete stored states and the run's status
-    """
+def _check_exists(path: Path) -> None:
+    """Raise ValueError naming `path` if it is not an HDF5 file to read."""
     import h5py
 
     if path.is_dir():
         raise ValueError(f"run file {path} is a folder, not an HDF5 run file")
     if not path.exists():
+        partial = partial_path(path)
+        if partial.exists():
+            raise ValueError(
+                f"run file {path} does not exist, but {partial} does (the states of "
+                "a run that did not finish, or is still running): play that file"
+            )
         raise ValueError(f"run file {path} does not exist")
+    if not path.is_file():
+        raise ValueError(f"run file {path} is not a regular file")
     try:
         is_hdf5 = h5py.is_hdf5(path)
     except OSError as err:
         raise ValueError(f"run file {path} cannot be read ({err})") from None
     if not is_hdf5:
         raise ValueError(f"run file {path} is not an HDF5 file")
+
+
+class _Unreadable(str):
+    """An attribute that is not JSON (its parse error)."""
+
+
+def _parse(value):
     try:
-        with h5py.File(path, "r") as f:
-            try:
-                fmt = json.loads(f.attrs.get("format", "null"))
-            except (TypeError, ValueError):
-                fmt = None
-            if fmt != FORMAT or "times" not in f or "data" not in f:
+        return json.loads(value)
+    except (TypeError, ValueError) as err:
+        return _Unreadable(f"{err}")
+
+
+def _read_file(path: Path) -> tuple[dict, np.ndarray, np.ndarray]:
+    """Attributes, times and states of `path`, up to the last complete state, in
+    one opening of the file."""
+    import h5py
+
+    try:
+        with h5py.File(path, "r", locking=False) as f:
+            attrs = {key: _parse(value) for key, value in f.attrs.items()}
+            if attrs.get("format") != FORMAT or "times" not in f or "data" not in f:
                 raise ValueError(f"run file {path} was not written by bundling_pde")
-            try:
-                status = json.loads(f.attrs.get("status", '"complete"'))
-            except (TypeError, ValueError):
-                status = "partial"
-            count = min(len(f["times"]), len(f["data"]))
+            for key, value in attrs.items():
+                if isinstance(value, _Unreadable) and key != "status":
+                    raise ValueError(f"run file {path} is damaged: {value}")
+            count = min(len(f["times"]), len(f["data"]))  # data is written first
+            times = np.array(f["times"][:count], dtype=float)
+            data = np.array(f["data"][:count])
     except OSError as err:
         raise ValueError(
             f"run file {path} is damaged or truncated (HDF5: {err})"
         ) from None
-    return count, status if status in STATUSES else "partial"
+    return attrs, times, data
+
+
+def _read_retrying(path: Path) -> tuple[dict, np.ndarray, np.ndarray]:
+    """:func:`_read_file`, retried for :data:`READ_RETRY` seconds while a writer
+    holds the file (a read can meet a state half written)."""
+    deadline = time.monotonic() + READ_RETRY
+    while True:
+        try:
+            return _read_file(path)
+        except ValueError as err:
+            if "damaged" not in str(err) or time.monotonic() > deadline:
+                raise
+            if not _being_written(path):
+                raise
+            time.sleep(0.02)
+
+
+def _positions(path: Path, attrs: dict, data: np.ndarray):
+    """(scene, eq, positions (T, N, 2, n)) of the stored states `data`."""
+    scene = Scene.from_dict(attrs["scene"])
+    reduced = attrs.get("reduced")
+    eq = make_pde(scene, reduce=bool(reduced))
+    fields = 2 * eq.num_stored
+    if data.ndim != 3 or data.shape[1] != fields:
+        held = data.shape[1] if data.ndim == 3 else data.shape[1:]
+        raise ValueError(
+            f"run file {path} is damaged: its states hold {held} fields, "
+            f"the scene with reduced = {json.dumps(reduced)} needs {fields}"
+        )
+    n = data.shape[-1]
+    state = eq.get_initial_state(make_grid(n))
+    positions = np.empty((len(data), scene.num_filaments, 2, n))
+    for i, values in enumerate(data):
+        state.data[...] = values
+        positions[i] = eq.filament_positions(state)
+    return scene, eq, positions
 
 
 def load_run(path: str | Path) -> StoredRun:
-    """Load a run written by :class:`RunWriter` or :func:`run_storage`.
+    """Load a run written by :class:`RunWriter`.
 
-    Partial files (interrupted, or whose writer died) load with the states that
-    were completely written.
+    Partial files (interrupted, being written, or whose writer died) load with the
+    states that were completely written. Stored states that are not finite (or
+    out of time order) are left out with everything after them, and a warning
+    says how many (:attr:`StoredRun.dropped`).
 
     Raises:
         ValueError: if the file is missing, damaged or was not written by
             bundling_pde
     """
     path = Path(path)
-    count, status = _check_run_file(path)
+    _check_exists(path)
+    attrs, times, data = _read_retrying(path)
+    status = attrs.get("status", "complete")
+    if "scene" not in attrs:
+        raise ValueError(f"run file {path} was not written by bundling_pde")
     try:
-        storage = FileStorage(path, write_mode="readonly")
-        info = storage.info
-        if info.get("format") != FORMAT or "scene" not in info:
-            raise ValueError(f"run file {path} was not written by bundling_pde")
-        scene = Scene.from_dict(info["scene"])
-        eq = make_pde(scene, reduce=bool(info.get("reduced")))
-        times = np.array(storage.times[:count], dtype=float)
-        positions = np.array([eq.filament_positions(storage[i]) for i in range(count)])
+        scene, eq, positions = _positions(path, attrs, data)
     except ValueError as err:
         if str(err).startswith("run file"):
             raise
         raise ValueError(f"run file {path} is damaged: {err}") from None
-    except (OSError, KeyError, IndexError, TypeError, RuntimeError) as err:
+    except (KeyError, IndexError, TypeError, RuntimeError) as err:
         raise ValueError(
             f"run file {path} is damaged or truncated ({type(err).__name__}: {err})"
         ) from None
-    if count:  # drop states that were not finished (non-finite or out of order)
-        ok = np.isfinite(times) & np.all(np.isfinite(positions), axis=(1, 2, 3))
-        ok[1:] &= np.diff(times) > 0
-        bad = np.flatnonzero(~ok)
-        count = int(bad[0]) if bad.size else count
-        times, positions = times[:count], positions[:count]
-    n = int(storage.data.shape[-1])
-    positions = positions.reshape(count, scene.num_filaments, 2, n)
-    return StoredRun(scene, eq, times, positions, storage, status)
+    ok = np.isfinite(times) & np.all(np.isfinite(positions), axis=(1, 2, 3))
+    ok[1:] &= np.diff(times) > 0
+    bad = np.flatnonzero(~ok)
+    count = int(bad[0]) if bad.size else len(times)
+    if count < len(times):
+        _logger.warning(
+            "run file %s: %d of %d stored states left out from t = %g on (not "
+            "finite or out of time order)",
+            path, len(times) - count, len(times), times[count],
+        )  # fmt: skip
+    status = status if isinstance(status, str) and status in STATUSES else "partial"
+    return StoredRun(
+        scene, eq, times[:count], positions[:count], path, status, len(times) - count
+    )

@@ -40,6 +40,8 @@ import numpy as np
 
 from ..model.operators import clamped_free_operators
 from ..model.scene import Scene
+from .safe_write import atomic_write, check_target
+from .trajectory import as_trajectory
 
 
 def _pyvista():
@@ -91,8 +93,11 @@ def filament_polydata(scene: Scene, positions: np.ndarray, time: float = 0.0):
     return poly
 
 
-def write_pvd(path: str | Path, files: list[Path], times) -> Path:
-    """Write the ParaView collection `path` listing `files` at `times`."""
+def write_pvd(
+    path: str | Path, files: list[Path], times, *, overwrite: bool = True, inputs=()
+) -> Path:
+    """Write the ParaView collection `path` listing `files` at `times` (by the
+    rule of :func:`~bundling_pde.io.safe_write.atomic_write`)."""
     path = Path(path)
     root = ET.Element(
         "VTKFile", type="Collection", version="0.1", byte_order="LittleEndian"
@@ -108,11 +113,32 @@ def write_pvd(path: str | Path, files: list[Path], times) -> Path:
             file=Path(file).relative_to(path.parent).as_posix(),
         )
     ET.indent(root)
-    ET.ElementTree(root).write(path, encoding="utf-8", xml_declaration=True)
+    with atomic_write(path, overwrite=overwrite, inputs=inputs) as temp:
+        ET.ElementTree(root).write(temp, encoding="utf-8", xml_declaration=True)
     return path
 
 
-def write_vtk(run, out_dir: str | Path, *, name: str | None = None) -> Path:
+def vtk_file_names(
+    folder: str | Path, name: str, num_states: int | None = None
+) -> list[str]:
+    """The files :func:`write_vtk` writes into `folder` for `num_states` states:
+    ``NAME.pvd`` and ``NAME_0000.vtp``, ...; without `num_states`, the ``.vtp``
+    files of that name already in `folder`."""
+    if num_states is None:
+        found = sorted(p.name for p in Path(folder).glob(f"{name}_*.vtp"))
+        return [f"{name}.pvd", *found]
+    digits = max(4, len(str(num_states - 1)))
+    return [f"{name}.pvd", *(f"{name}_{k:0{digits}d}.vtp" for k in range(num_states))]
+
+
+def write_vtk(
+    run,
+    out_dir: str | Path,
+    *,
+    name: str | None = None,
+    overwrite: bool = True,
+    inputs=(),
+) -> Path:
     """Write a run as ParaView time series: ``NAME_0000.vtp``, ... and ``NAME.pvd``.
 
     Every stored state is written (no decimation).
@@ -124,18 +150,23 @@ def write_vtk(run, out_dir: str | Path, *, name: str | None = None) -> Path:
         out_dir: folder for the files (created)
         name (str): stem of the file names (default: the run file's stem, or
             ``run``)
+        overwrite (bool): replace files that exist (else FileExistsError, checked
+            for every file before the first is written)
+        inputs: files never to replace (the run file read is one already)
 
     Returns:
         :class:`~pathlib.Path`: the ``.pvd`` collection
     """
-    from .html_view import _trajectory
-
-    traj = _trajectory(run)
+    traj = as_trajectory(run)
     if name is None:
         name = Path(traj.source).stem if traj.source else "run"
     out_dir = Path(out_dir)
+    sources = [traj.source] if traj.source else []
+    rule = {"overwrite": overwrite, "inputs": [*inputs, *sources]}
+    names = vtk_file_names(out_dir, name, len(traj.times))
+    for file in names:
+        check_target(out_dir / file, what="ParaView file", **rule)
     out_dir.mkdir(parents=True, exist_ok=True)
-    digits = max(4, len(str(len(traj.times) - 1)))
     scene, eps_h = traj.scene, traj.scene.eps_h
     poly = filament_polydata(scene, traj.positions[0], traj.times[0])
     op = clamped_free_operators(traj.positions.shape[-1])
@@ -148,7 +179,8 @@ def write_vtk(run, out_dir: str | Path, *, name: str | None = None) -> Path:
                 eps_h * np.hypot(*curv.transpose(1, 0, 2)).ravel()
             )
             poly.field_data["time"] = np.array([float(t)])
-        file = out_dir / f"{name}_{k:0{digits}d}.vtp"
-        poly.save(file)
+        file = out_dir / names[k + 1]
+        with atomic_write(file, **rule) as temp:
+            poly.save(temp)
         files.append(file)
-    return write_pvd(out_dir / f"{name}.pvd", files, traj.times)
+    return write_pvd(out_dir / names[0], files, traj.times, **rule)
