@@ -30,6 +30,9 @@ Command line::
 
 from __future__ import annotations
 
+import errno
+import logging
+import subprocess
 import time
 from pathlib import Path
 from typing import Any
@@ -229,15 +232,33 @@ def write_movie(
     check_target(path, overwrite=overwrite, inputs=inputs, what="movie")
     fig, draw = _movie_figure(stored, frames[0])
     rc = {"animation.ffmpeg_path": ffmpeg} if ffmpeg else {}
+    quiet = _QuietWriter()  # ffmpeg's own text when it fails: the error says it
     try:  # the writer directly: FuncAnimation.save would draw every frame twice
-        with atomic_write(path, overwrite=overwrite, inputs=inputs) as temp:
+        with quiet, atomic_write(path, overwrite=overwrite, inputs=inputs) as temp:
             with matplotlib.rc_context(rc), writer.saving(fig, temp, dpi):
                 for i in frames:
                     draw(i)
                     writer.grab_frame()
+    except subprocess.CalledProcessError as err:  # ffmpeg failed, not the disk
+        raise OSError(
+            errno.EIO, f"not written: ffmpeg ended with status {err.returncode}", path
+        ) from None
     finally:
         plt.close(fig)
     return path
+
+
+class _QuietWriter:
+    """Hold back matplotlib's warning with ffmpeg's output (a failed movie is one
+    error of its own)."""
+
+    def __enter__(self):
+        self.logger = logging.getLogger("matplotlib.animation")
+        self.level = self.logger.level
+        self.logger.setLevel(logging.ERROR)
+
+    def __exit__(self, *exc):
+        self.logger.setLevel(self.level)
 
 
 def _sources(stored: StoredRun) -> list[Path]:

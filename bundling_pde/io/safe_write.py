@@ -240,6 +240,16 @@ def _sigterm_raises() -> Iterator[None]:
         signal.signal(signal.SIGTERM, signal.SIG_DFL)
 
 
+def _interrupt_behind(err: BaseException) -> KeyboardInterrupt | None:
+    """The Ctrl-C (or SIGTERM) during whose handling `err` was raised, if any."""
+    seen = err.__context__
+    while seen is not None:
+        if isinstance(seen, KeyboardInterrupt):
+            return seen
+        seen = seen.__context__
+    return None
+
+
 def _temporary(target: Path) -> Path:
     """A new empty file beside `target`, with its suffix (writers choose formats by
     it) and the permissions of a new file."""
@@ -292,6 +302,9 @@ def atomic_write(
             raise cause from None
         raise
     except Exception as err:  # e.g. ffmpeg's CalledProcessError on a full disk
+        interrupt = _interrupt_behind(err)
+        if interrupt is not None:  # Ctrl-C also ended a helper (ffmpeg)
+            raise interrupt from None
         cause = disk_error(err, target, temp)
         if cause is not None:
             raise cause from None

@@ -227,6 +227,8 @@ class RunWriter:
         protect=(),
     ):
         self.raw = os.fspath(path)
+        if not Path(path).name:  # ".", "/": a folder, named before anything else
+            check_target(self.raw, overwrite=True, what="run file")
         self.path = Path(path)
         self.info = {
             "format": FORMAT,
