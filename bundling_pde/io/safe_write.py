@@ -296,6 +296,8 @@ def atomic_write(
             check_target(path, overwrite=overwrite, inputs=inputs, what=what)
             os.replace(temp, target)
             temp = None
+    except (FileExistsError, IsADirectoryError, NotADirectoryError):
+        raise  # the rule refused (checked again before the rename)
     except OSError as err:
         cause = disk_error(err, target, temp)
         if cause is not None:
