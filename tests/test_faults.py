@@ -130,7 +130,9 @@ def test_existing_out_refused_unless_force(tmp_path, scene, good_run, capsys):
     args = ["run", scene, "--t-end", 0.1, "--grid-points", 16, "--out", good_run]
     code, out, err = call(capsys, *args)
     assert code == 2 and out == ""
-    one_line(err, str(good_run), "--force")
+    assert one_line(err) == (
+        f"bundling-pde: error: {good_run}: exists; give --force to replace it"
+    )
     assert digest(tmp_path) == before
     code, out, _ = call(capsys, *args, "--bu", 3, "--force")
     assert code == 0 and strict(out)["interrupted"] is False
@@ -155,7 +157,10 @@ def test_scene_file_never_overwritten(tmp_path, scene, capsys, spelling):
         "--force",
     )  # fmt: skip
     assert code == 2 and out == ""
-    one_line(err, "scene file", "--force")
+    assert one_line(err) == (
+        f"bundling-pde: error: --out {target} is the scene file {scene}: refusing to "
+        "overwrite it (even with --force)"
+    )
     assert digest(tmp_path) == before
 
 
@@ -214,7 +219,11 @@ def test_concurrent_runs_second_refused(tmp_path, capsys):
         capsys, "run", SCENE, "--t-end", 0.1, "--grid-points", 16, "--out", out
     )
     assert code == 2 and stdout == ""
-    one_line(err, str(out), "another run")
+    lock = out.with_name("run.h5.lock")
+    assert one_line(err) == (
+        f"bundling-pde: error: {out}: is being written by another run (process "
+        f"{first.pid}, lock file {lock}; if no such run is going on, delete {lock})"
+    )
     first.send_signal(signal.SIGTERM)
     summary = strict(first.communicate(timeout=30)[0])
     assert first.returncode == 143
