@@ -130,7 +130,9 @@ def test_existing_out_refused_unless_force(tmp_path, scene, good_run, capsys):
     args = ["run", scene, "--t-end", 0.1, "--grid-points", 16, "--out", good_run]
     code, out, err = call(capsys, *args)
     assert code == 2 and out == ""
-    one_line(err, str(good_run), "--force")
+    assert one_line(err) == (
+        f"bundling-pde: error: {good_run}: exists; give --force to replace it"
+    )
     assert digest(tmp_path) == before
     code, out, _ = call(capsys, *args, "--bu", 3, "--force")
     assert code == 0 and strict(out)["interrupted"] is False
@@ -155,7 +157,10 @@ def test_scene_file_never_overwritten(tmp_path, scene, capsys, spelling):
         "--force",
     )  # fmt: skip
     assert code == 2 and out == ""
-    one_line(err, "scene file", "--force")
+    assert one_line(err) == (
+        f"bundling-pde: error: --out {target} is the scene file {scene}: refusing to "
+        "overwrite it (even with --force)"
+    )
     assert digest(tmp_path) == before
 
 
@@ -214,7 +219,11 @@ def test_concurrent_runs_second_refused(tmp_path, capsys):
         capsys, "run", SCENE, "--t-end", 0.1, "--grid-points", 16, "--out", out
     )
     assert code == 2 and stdout == ""
-    one_line(err, str(out), "another run")
+    lock = out.with_name("run.h5.lock")
+    assert one_line(err) == (
+        f"bundling-pde: error: {out}: is being written by another run (process "
+        f"{first.pid}, lock file {lock}; if no such run is going on, delete {lock})"
+    )
     first.send_signal(signal.SIGTERM)
     summary = strict(first.communicate(timeout=30)[0])
     assert first.returncode == 143
@@ -225,21 +234,38 @@ def test_concurrent_runs_second_refused(tmp_path, capsys):
 
 
 def test_killed_writer_leaves_playable_partial_and_stale_lock(tmp_path, capsys):
-    """SIGKILL cannot be caught: the partial file still plays (status partial), and
-    the next run takes over the dead writer's lock."""
+    """SIGKILL cannot be caught: the partial file still plays (status partial); the
+    next run to the same --out keeps it (refused, naming it) unless --force, and
+    takes over the dead writer's lock."""
     out = tmp_path / "run.h5"
     proc = start_run(tmp_path, out)
     partial = out.with_name("run.h5.partial")
     wait_for(partial, proc)
     proc.kill()
     proc.communicate(timeout=30)
+    assert out.with_name("run.h5.lock").exists()
     stored = load_run(partial)
     assert stored.status == "partial" and len(stored.times) >= 1
     assert np.all(np.isfinite(stored.positions))
-    stored.storage.close()
-    code, _, err = call(
-        capsys, "run", SCENE, "--t-end", 0.1, "--grid-points", 16, "--out", out
+    kept = partial.read_bytes()
+    args = ["run", SCENE, "--t-end", 0.1, "--grid-points", 16, "--out", out]
+    code, stdout, err = call(capsys, *args)
+    assert code == 2 and stdout == ""
+    assert one_line(err) == (
+        f"bundling-pde: error: {partial}: exists (the states of an earlier run "
+        "that did not finish: play it, or move it away); give --force to replace it"
     )
+    assert partial.read_bytes() == kept and not out.exists()
+    code, played, err = call(capsys, "play", out, "--out", tmp_path / "p")
+    assert code == 2
+    assert one_line(err) == (
+        f"bundling-pde: error: run file {out} does not exist, but {partial} does "
+        "(the states of a run that did not finish, or is still running): play that "
+        "file"
+    )
+    code, played, err = call(capsys, "play", partial, "--out", tmp_path / "p")
+    assert code == 0 and strict(played)["status"] == "partial"
+    code, _, err = call(capsys, *args, "--force")
     assert code == 0, err
     assert load_run(out).status == "complete"
     assert not partial.exists() and not out.with_name("run.h5.lock").exists()
