@@ -252,19 +252,7 @@ def test_circle_finder_finds_a_circle():
 
 
 @pytest.mark.parametrize(
-    "inside_functions",
-    [
-        False,
-        pytest.param(
-            True,
-            marks=pytest.mark.xfail(
-                strict=True,
-                reason="io/html_view <-> io/vtk_export import each other inside functions"
-                " (io/ is being untangled in branch i18a; drop this mark when it lands)",
-            ),
-        ),
-    ],
-    ids=["top-level", "inside-functions"],
+    "inside_functions", [False, True], ids=["top-level", "inside-functions"]
 )
 def test_no_import_circle(inside_functions):
     """Within the package, no modules import each other in a circle, and (packages aside)

@@ -62,6 +62,7 @@ from ..numerics.continuation import (
 )
 from ..numerics.newton import newton_solve, residual_target
 from .diagnostics import describe_state, validity
+from .errors import fold_error
 
 _logger = logging.getLogger(__name__)
 
@@ -400,10 +401,10 @@ def continue_branch(
     )
     branch = _branch(fam, curve, settings)
     if error:  # the same continuation on other grids (fold_error)
-        from .errors import fold_error
-
         again = dict(family_options, bu_start=bu_start, bu_max=bu_max, bu_min=bu_min)
-        branch.error = fold_error(branch, grids=error, settings=settings, **again)
+        branch.error = fold_error(
+            branch, continue_branch, grids=error, settings=settings, **again
+        )
     return branch
 
 

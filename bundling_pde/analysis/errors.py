@@ -497,19 +497,21 @@ def _ordered(block: dict) -> dict[str, Any]:
     }
 
 
-def fold_error(branch, *, grids: bool | int = 2, **options) -> dict[str, Any]:
+def fold_error(
+    branch, continuation: Callable, *, grids: bool | int = 2, **options
+) -> dict[str, Any]:
     """Error block of the folds of a continued `branch`: the same continuation on the
     other grids, folds matched in order. Keys mirror the continuation's JSON:
     ``grid["folds"]`` is a list of ``{"bu": ..., "bending_energy": [...]}``.
 
     Args:
         branch (:class:`~bundling_pde.analysis.continuation.Branch`): the branch
+        continuation (callable): the function that continued it,
+            ``continuation(scene, grid_points=n, **options)`` giving a branch
         grids (bool or int): 2 (or True) or 3
         **options: the arguments of the continuation (``bu_start``, ``bu_max``,
             settings), passed again on the other grids
     """
-    from .continuation import continue_branch
-
     fam = branch.family
     options.pop("grid_points", None)
     sizes = second_grids(fam.grid_points, 2 if grids is True else int(grids))
@@ -518,7 +520,7 @@ def fold_error(branch, *, grids: bool | int = 2, **options) -> dict[str, Any]:
     settings = replace(options.pop("settings"), max_folds=max(len(branch.folds), 1))
     options = {**options, "settings": settings}
     for n in sizes[1:]:
-        runs.append(continue_branch(fam.scene, grid_points=n, **options).folds)
+        runs.append(continuation(fam.scene, grid_points=n, **options).folds)
     count = min(len(f) for f in runs)
     blocks = []
     for k in range(len(branch.folds)):

@@ -50,7 +50,8 @@ from pathlib import Path
 import numpy as np
 from pde.trackers.base import TrackerBase
 
-from ..model.factory import make_grid, make_pde
+from ..model.base import make_grid
+from ..model.factory import make_pde
 from ..model.scene import Scene
 from .run_lock import RunLock
 from .safe_write import TargetExistsError, check_target, disk_error

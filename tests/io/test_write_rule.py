@@ -26,15 +26,16 @@ from pathlib import Path
 import h5py
 import numpy as np
 import pytest
+from conftest import ROOT
 
 from bundling_pde import cli
 from bundling_pde.io import safe_write
 from bundling_pde.io.run_lock import RunLock
 from bundling_pde.io.storage import RunWriter, load_run
-from bundling_pde.model.factory import make_grid, make_pde
+from bundling_pde.model.base import make_grid
+from bundling_pde.model.factory import make_pde
 from bundling_pde.model.scene import Scene
 
-ROOT = Path(__file__).parents[1]
 SCENE = ROOT / "scenes" / "two_filaments.toml"
 ENV = os.environ | {"PYTHONPATH": str(ROOT)}
 LONG_RUN = ["--bu", "60", "--t-end", "50", "--interval", "0.01"]
