@@ -1,4 +1,4 @@
-"""The ``bundling-pde`` command line: run, steady, continue, play.
+"""The ``bundling-pde`` command line: run, steady, continue, play, show, study.
 
 Every subcommand prints one JSON object on stdout (strict JSON: a value that is not
 a finite number is ``null``). A bad scene file, option or file (missing, damaged,
@@ -208,6 +208,21 @@ def build_parser() -> argparse.ArgumentParser:
         metavar="DIR",
         help="also write a ParaView time series, .vtp + .pvd (default: vtk/ in it)",
     )
+    p_study = sub.add_parser(
+        "study", help="run a parameter study file on Dask (resumable): results.csv"
+    )
+    p_study.add_argument("study", help="TOML study file (task, scene, options, grid)")
+    p_study.add_argument("--out", required=True, help="folder for results.csv")
+    where = p_study.add_mutually_exclusive_group()
+    where.add_argument(
+        "--workers",
+        type=_positive_int("--workers", 1),
+        default=None,
+        help="processes of the local Dask cluster (default: the core count)",
+    )
+    where.add_argument(
+        "--scheduler", default=None, help="address of a running Dask scheduler"
+    )
     return parser
 
 
@@ -343,12 +358,21 @@ def _cmd_play(args, monitor) -> tuple[dict, None]:
     return result, None
 
 
+def _cmd_study(args, monitor) -> tuple[dict, None]:
+    from .study import run_study_file
+
+    return run_study_file(
+        args.study, args.out, workers=args.workers, scheduler=args.scheduler
+    ), None
+
+
 COMMANDS = {
     "run": _cmd_run,
     "steady": _cmd_steady,
     "continue": _cmd_continue,
     "play": _cmd_play,
     "show": _cmd_show,
+    "study": _cmd_study,
 }
 """dict: subcommand name -> function(args, monitor) returning (JSON summary, stop)"""
 

@@ -14,6 +14,7 @@ BELOW = {
     "model": {"numerics"},
     "analysis": {"numerics", "model"},
     "io": {"numerics", "model", "analysis"},
+    "study": {"numerics", "model", "analysis", "io"},
 }
 
 

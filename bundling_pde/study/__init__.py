@@ -1,0 +1,16 @@
+"""Parameter studies: a study file, a grid of cases, run on Dask, resumable.
+
+``bundling-pde study STUDY.toml --out DIR`` (or :func:`run_study_file`) runs every
+case of the study file's grid and writes ``DIR/results.csv``; see
+:mod:`~bundling_pde.study.spec` (the file), :mod:`~bundling_pde.study.grid` (the
+cases), :mod:`~bundling_pde.study.tasks` (what a case runs),
+:mod:`~bundling_pde.study.table` (records and table) and
+:mod:`~bundling_pde.study.execute` (Dask, resuming).
+"""
+
+from __future__ import annotations
+
+from .execute import run_study, run_study_file
+from .spec import Study, load_study, parse_study
+
+__all__ = ["Study", "load_study", "parse_study", "run_study", "run_study_file"]

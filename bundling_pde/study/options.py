@@ -1,0 +1,169 @@
+"""The options of each study task: names, defaults, kinds, and their checks.
+
+Every option of a study file's ``[options]`` table (and every grid key that names an
+option) is checked here before any case runs; an error names the option and what it
+allows. Runs are bounded by a model-time budget (``t_max``, ``t_end``) and a step
+budget (``max_steps``), never by wall time, so a study gives the same table on a busy
+and on an idle machine.
+
+.. autosummary::
+   :nosignatures:
+
+   TASK_OPTIONS
+   check_options
+"""
+
+from __future__ import annotations
+
+import math
+from typing import Any
+
+_GRID = ("grid_points", 128, "int>=8")
+_RTOL = ("rtol", 1e-4, "float>0")
+_STEPS = ("max_steps", 20000, "int>=1")
+
+TASK_OPTIONS: dict[str, dict[str, tuple[Any, str]]] = {
+    "steady": dict(
+        (o[0], o[1:])
+        for o in (
+            _GRID,
+            ("t_max", 50.0, "float>0"),
+            ("tol", 1e-5, "float>0"),
+            _RTOL,
+            _STEPS,
+        )
+    ),
+    "run": dict(
+        (o[0], o[1:])
+        for o in (
+            _GRID,
+            ("t_end", 1.0, "float>0"),
+            ("interval", 0.05, "float>0"),
+            _RTOL,
+            _STEPS,
+        )
+    ),
+    "continue": dict(
+        (o[0], o[1:])
+        for o in (
+            _GRID,
+            ("bu_start", 0.05, "float"),
+            ("bu_max", 3.0, "float"),
+            ("max_folds", 0, "int>=0"),
+            ("step_max", 1.0, "float>0"),
+            ("max_steps", 2000, "int>=1"),
+            ("num_eigenvalues", 4, "int>=1"),
+            ("reduce", "auto", "reduce"),
+            ("report_bu", [], "floats"),
+        )
+    ),
+    "reverse": dict(
+        (o[0], o[1:])
+        for o in (
+            _GRID,
+            ("reversed", [1], "ints>=1"),
+            ("t_end", 5.0, "float>0"),
+            ("tol", 1e-5, "float>0"),
+            ("prepare_factor", 1.0, "float>0"),
+            ("separated", 0.2, "float>0"),
+            ("interval", 0.001, "float>0"),
+            _RTOL,
+            _STEPS,
+        )
+    ),
+    "sweep": dict(
+        (o[0], o[1:])
+        for o in (
+            _GRID,
+            ("bu_values", [0.5, 1.0, 2.0], "floats"),
+            ("direction", "up", "direction"),
+            ("t_max", 50.0, "float>0"),
+            ("tol", 1e-5, "float>0"),
+            _RTOL,
+            _STEPS,
+        )
+    ),
+}
+"""dict: task name -> {option: (default, kind)}. ``max_folds = 0`` follows every fold;
+``reduce = "auto"`` reduces a symmetric ring; ``prepare_factor`` > 1 forms the bundle
+of ``reverse`` at that multiple of the scene's Bu and lowers it to the scene's Bu
+before the reversal; ``reversed`` lists the filaments (1-based) whose Bu changes
+sign; ``direction`` of a sweep is ``"up"`` (``bu_values`` in the order given) or
+``"down"`` (reversed)"""
+
+_KINDS = {
+    "int>=8": "an integer >= 8",
+    "int>=1": "an integer >= 1",
+    "int>=0": "an integer >= 0",
+    "float>0": "a positive number",
+    "float": "a finite number",
+    "floats": "a list of finite numbers",
+    "ints>=1": "a non-empty list of integers >= 1 (filaments, 1-based)",
+    "reduce": 'true, false or "auto"',
+    "direction": '"up" or "down"',
+}
+
+
+def _is_int(v) -> bool:
+    return isinstance(v, int) and not isinstance(v, bool)
+
+
+def _is_num(v) -> bool:
+    return isinstance(v, int | float) and not isinstance(v, bool) and math.isfinite(v)
+
+
+def _fits(value, kind: str) -> bool:
+    """Whether `value` is of `kind` (one of :data:`_KINDS`)."""
+    if kind.startswith("int>="):
+        return _is_int(value) and value >= int(kind[5:])
+    if kind == "float>0":
+        return _is_num(value) and value > 0
+    if kind == "float":
+        return _is_num(value)
+    if kind == "floats":
+        return isinstance(value, list) and all(_is_num(v) for v in value)
+    if kind == "ints>=1":
+        return (
+            isinstance(value, list)
+            and len(value) > 0
+            and all(_is_int(v) and v >= 1 for v in value)
+        )
+    if kind == "reduce":
+        return isinstance(value, bool) or value == "auto"
+    if kind == "direction":
+        return value in ("up", "down")
+    raise KeyError(kind)
+
+
+def check_option(task: str, name: str, value, *, where: str = "options") -> None:
+    """Raise ValueError unless `value` suits option `name` of `task`."""
+    table = TASK_OPTIONS[task]
+    if name not in table:
+        raise ValueError(
+            f"{where}: unknown option {name!r} of task {task!r}; allowed: "
+            f"{sorted(table)}"
+        )
+    kind = table[name][1]
+    if not _fits(value, kind):
+        raise ValueError(f"{where}.{name} must be {_KINDS[kind]}, got {value!r}")
+
+
+def check_options(task: str, options: dict[str, Any]) -> dict[str, Any]:
+    """The task's options: the defaults updated by `options`, each checked.
+
+    Args:
+        task (str): a key of :data:`TASK_OPTIONS`
+        options (dict): the study file's ``[options]`` table
+
+    Raises:
+        ValueError: an unknown option or a value it does not allow (named)
+    """
+    if task not in TASK_OPTIONS:
+        raise ValueError(f"task must be one of {sorted(TASK_OPTIONS)}, got {task!r}")
+    if not isinstance(options, dict):
+        raise ValueError(f"options: must be a table of task options, got {options!r}")
+    for name, value in options.items():
+        check_option(task, name, value)
+    out = {k: v[0] for k, v in TASK_OPTIONS[task].items()}
+    out.update(options)
+    return out
