@@ -239,7 +239,9 @@ def test_failing_case_records_its_error_and_the_others_go_on(tmp_path):
     assert rows[0]["error"] == "ValueError: reversed: filament 3 does not exist (N = 2)"
     assert rows[1]["error"].startswith("reversed = [3], eps_h = 0.0001: eps_a must lie")
     assert rows[2]["reversed"] == "[1]" and float(rows[2]["distance_start"]) < 1
-    run_file = tmp_path / "out" / "runs" / f"{study.cases[2].key}.csv"
+    assert rows[2]["run_file"] == f"runs/{study.cases[2].key}.csv"
+    assert rows[0]["run_file"] == ""
+    run_file = tmp_path / "out" / rows[2]["run_file"]
     series = read_table(run_file)
     assert float(series[0]["t"]) == 0 and len(series) > 10
 

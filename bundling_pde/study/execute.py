@@ -70,16 +70,22 @@ def run_case(payload: dict[str, Any]) -> dict[str, Any]:
     }
 
 
-def _payload(study: Study, case: Case, out: Path) -> dict[str, Any]:
+def _run_file(study: Study, case: Case) -> str | None:
+    """The case's run file relative to the study's folder (None: the task stores
+    none)."""
     from .tasks import RUN_FILE_SUFFIX
 
     suffix = RUN_FILE_SUFFIX.get(study.task)
-    run_file = str(out / RUNS_DIR / f"{case.key}{suffix}") if suffix else None
+    return f"{RUNS_DIR}/{case.key}{suffix}" if suffix else None
+
+
+def _payload(study: Study, case: Case, out: Path) -> dict[str, Any]:
+    run_file = _run_file(study, case)
     return {
         "task": study.task,
         "scene": case.scene,
         "options": case.options,
-        "run_file": run_file,
+        "run_file": str(out / run_file) if run_file else None,
     }
 
 
@@ -111,6 +117,9 @@ class _Book:
 
     def add(self, case: Case, result: dict[str, Any]) -> None:
         rec = {"key": case.key, "index": case.index, "values": case.values, **result}
+        run_file = _run_file(self.study, case)
+        if run_file is not None and result.get("status") == "done":
+            rec["run_file"] = run_file
         write_record(self.folder, rec)
         self.records[case.key] = rec
         self.write_table()

@@ -34,8 +34,9 @@ from collections.abc import Iterable, Sequence
 from pathlib import Path
 from typing import Any
 
-STATUS_COLUMNS = ("status", "error", "wall_time")
-"""tuple: columns every row has after the grid values"""
+STATUS_COLUMNS = ("status", "error", "wall_time", "run_file")
+"""tuple: columns every row has after the grid values (``run_file``: the case's run
+file relative to the study's folder, where the task stores one)"""
 XY_KEYS = ("tip",)
 """tuple: summary keys holding an [x, y] pair per filament"""
 
@@ -167,3 +168,33 @@ def write_table(path: str | Path, grid_keys: Sequence[str], records: Sequence[di
     """Rebuild the results table `path` (CSV) from `records` (atomically)."""
     header, rows = table_rows(grid_keys, records)
     write_csv_atomic(path, header, rows)
+
+
+def _parse_cell(text: str):
+    """A CSV cell back as a value: '' -> None, numbers, True/False, JSON lists."""
+    if text == "":
+        return None
+    if text in ("True", "False"):
+        return text == "True"
+    for kind in (int, float):
+        try:
+            return kind(text)
+        except ValueError:
+            pass
+    if text[:1] in "[{":
+        try:
+            return json.loads(text)
+        except ValueError:
+            pass
+    return text
+
+
+def read_results(path: str | Path) -> list[dict[str, Any]]:
+    """The rows of a results table (``results.csv``) as dicts of values.
+
+    Empty cells are None; numbers, booleans and JSON lists are parsed back.
+    """
+    with open(path, newline="", encoding="utf-8") as fh:
+        return [
+            {k: _parse_cell(v) for k, v in row.items()} for row in csv.DictReader(fh)
+        ]
