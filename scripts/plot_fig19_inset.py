@@ -29,9 +29,9 @@ def main(folder: Path = FOLDER) -> Path:
     ax.axhspan(1.95, 2.35, color="0.85", label="measured 2.15 +- 0.2")
     for model, style in (("local", "k.-"), ("nonlocal", "C1s--")):
         pts = sorted(
-            (r["eps_h"], r["fold_1_bu"])
+            (r["eps_h"], r["folds_1_bu"])
             for r in rows
-            if r["hydrodynamics.model"] == model and r.get("fold_1_bu") is not None
+            if r["hydrodynamics.model"] == model and r.get("folds_1_bu") is not None
         )
         if pts:
             ax.plot(*zip(*pts, strict=True), style, label=f"fold, {model} model")

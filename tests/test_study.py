@@ -398,3 +398,23 @@ def test_scheduler_and_two_worker_processes_like_a_cluster(tmp_path):
         for proc in reversed(procs):
             _stop(proc)
         log.close()
+
+
+@pytest.mark.parametrize(
+    "name, task, cases",
+    [
+        ("hysteresis", "sweep", 2),
+        ("error_map", "continue", 75),
+        ("error_map_small", "continue", 6),
+        ("fig19_inset", "continue", 12),
+        ("unbundling_n6", "reverse", 48),
+        ("regime_map_pair_local", "steady", 55),
+        ("regime_map_pair_nonlocal", "steady", 15),
+        ("regime_map_ring_local", "steady", 42),
+        ("regime_map_ring_nonlocal", "steady", 12),
+    ],
+)
+def test_shipped_study_files_load(name, task, cases):
+    study = load_study(ROOT / "studies" / f"{name}.toml")
+    assert (study.task, len(study.cases)) == (task, cases)
+    assert all(c.options["max_steps"] >= 1 for c in study.cases)  # a step budget
