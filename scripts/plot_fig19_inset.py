@@ -1,6 +1,7 @@
 """Paper Fig. 19 inset from ``studies/fig19_inset.toml``: the critical Bu (fold of
-the weakly bent branch) against h0/L in the local and the nonlocal model, beside the
-paper's measured band 2.15 +- 0.2 and the validity limit h0/L = 0.09.
+the weakly bent branch; open markers where there is no fold and the onset is where
+the winding reaches 3 pi/4) against h0/L in the local and the nonlocal model, beside
+the paper's measured band 2.15 +- 0.2 and the validity limit h0/L = 0.09.
 
 Run::
 
@@ -27,16 +28,20 @@ def main(folder: Path = FOLDER) -> Path:
     rows = [r for r in read_results(folder / "results.csv") if r["status"] == "done"]
     fig, ax = plt.subplots(figsize=(5, 3.6))
     ax.axhspan(1.95, 2.35, color="0.85", label="measured 2.15 +- 0.2")
-    for model, style in (("local", "k.-"), ("nonlocal", "C1s--")):
+    for model, colour, style in (("local", "k", ".-"), ("nonlocal", "C1", "s--")):
         pts = sorted(
-            (r["eps_h"], r["folds_1_bu"])
+            (r["eps_h"], r["bu_c"], r["onset"])
             for r in rows
-            if r["hydrodynamics.model"] == model and r.get("folds_1_bu") is not None
+            if r["hydrodynamics.model"] == model and r["bu_c"] is not None
         )
         if pts:
-            ax.plot(*zip(*pts, strict=True), style, label=f"fold, {model} model")
+            eh, bu_c, onset = zip(*pts, strict=True)
+            ax.plot(eh, bu_c, style, color=colour, label=f"onset, {model} model")
+            cont = [(e, b) for e, b, o in pts if o == "winding"]
+            if cont:  # no fold: the winding reaches 3 pi/4 continuously
+                ax.plot(*zip(*cont, strict=True), "o", mfc="w", color=colour)
     ax.axvline(EPS_H_VALIDITY, color="r", lw=0.8, ls=":", label="h0/L = 0.09")
-    ax.set(xlabel="$h_0/L$", ylabel="critical Bu")
+    ax.set(xlabel="$h_0/L$", ylabel="critical Bu (crossing onset)")
     ax.legend(fontsize=7)
     ax.set_title("Fig. 19 inset (study): eps_a = 1e-3", fontsize=9)
     return save_figure(fig, folder / "fig19_inset.png")
