@@ -3,8 +3,8 @@ symmetric pair raising (black) and lowering (red) Bu, from each case's run file.
 
 Run::
 
-    bundling-pde study studies/hysteresis.toml --out output/hysteresis_study
-    python scripts/plot_hysteresis_study.py   # output/hysteresis_study/hysteresis.png
+    bundling-pde study studies/hysteresis.toml --out output/hysteresis
+    python scripts/plot_hysteresis_study.py   # output/hysteresis/hysteresis.png
 """
 
 from __future__ import annotations
@@ -17,7 +17,7 @@ import matplotlib.pyplot as plt
 from bundling_pde.io.plotting import save_figure
 from bundling_pde.study.table import read_results
 
-FOLDER = Path(__file__).parents[1] / "output" / "hysteresis_study"
+FOLDER = Path(__file__).parents[1] / "output" / "hysteresis"
 
 
 def main(folder: Path = FOLDER) -> Path:
