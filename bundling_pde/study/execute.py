@@ -85,7 +85,7 @@ def _payload(study: Study, case: Case, out: Path) -> dict[str, Any]:
         "task": study.task,
         "scene": case.scene,
         "options": case.options,
-        "run_file": str(out / run_file) if run_file else None,
+        "run_file": str(out.resolve() / run_file) if run_file else None,
     }
 
 
