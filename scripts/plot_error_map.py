@@ -3,10 +3,11 @@ difference of each hydrodynamics form from the local model in the crossing onset
 Bu_c, E_b(1), E_b(2) and the tips at Bu = 1 and 2, against eps_h (one colour per
 eps_a, one line style per model).
 
-Run::
+``main`` runs the study into `out` (the missing cases only; or draws what
+``bundling-pde study studies/error_map.toml --out output/error_map`` computed) and
+draws ``out/error_map.png``. Run::
 
-    bundling-pde study studies/error_map.toml --out output/error_map
-    python scripts/plot_error_map.py   # output/error_map/error_map.png
+    python scripts/plot_error_map.py [--out output/error_map] [--study STUDY]
 """
 
 from __future__ import annotations
@@ -19,9 +20,23 @@ import matplotlib.pyplot as plt
 import numpy as np
 
 from bundling_pde.io.plotting import save_figure
+from bundling_pde.study import load_study, run_study
 from bundling_pde.study.table import read_results
 
-FOLDER = Path(__file__).parents[1] / "output" / "error_map"
+ROOT = Path(__file__).parents[1]
+STUDY = ROOT / "studies" / "error_map.toml"
+OUT = ROOT / "output" / "error_map"
+QUICK = {  # tests/test_scripts.py
+    "overrides": {
+        "options": {"grid_points": 16, "bu_max": 3.0},
+        "grid": {
+            "eps_a": [1e-3],
+            "eps_h": [0.1],
+            "hydrodynamics.model": ["local", "nonlocal"],
+        },
+    },
+    "workers": 0,
+}
 STYLES = {"nonlocal": "-", "rotlet": "--", "stokeslet": ":", "straight": "-."}
 MEASURES = {  # title: function(row, local row) -> relative difference
     "Bu_c": lambda r, o: r["bu_c"] / o["bu_c"] - 1,
@@ -57,9 +72,13 @@ def relative(rows: list[dict], model: str, measure) -> dict:
     return out
 
 
-def main(folder: Path = FOLDER) -> Path:
-    """Draw the map; return the picture's path."""
-    rows = [r for r in read_results(folder / "results.csv") if r["status"] == "done"]
+def main(
+    out: Path = OUT, *, study: Path = STUDY, overrides: dict | None = None, workers=None
+) -> dict:
+    """Run the study, draw the map; return {(model, eps_a, eps_h): relative Bu_c}."""
+    out = Path(out)
+    run_study(load_study(study, overrides=overrides), out, workers=workers)
+    rows = [r for r in read_results(out / "results.csv") if r["status"] == "done"]
     eps_a = sorted({r["eps_a"] for r in rows})
     fig, axes = plt.subplots(2, 3, figsize=(13, 8))
     for ax, (title, measure) in zip(axes.ravel(), MEASURES.items(), strict=False):
@@ -84,10 +103,17 @@ def main(folder: Path = FOLDER) -> Path:
     axes[-1, -1].axis("off")
     axes[-1, -1].legend(handles, labels, fontsize=8, loc="center")
     fig.tight_layout()
-    return save_figure(fig, folder / "error_map.png")
+    save_figure(fig, out / "error_map.png")
+    return {
+        (m, *k): v
+        for m in STYLES
+        for k, v in relative(rows, m, MEASURES["Bu_c"]).items()
+    }
 
 
 if __name__ == "__main__":
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--folder", type=Path, default=FOLDER)
-    print(main(parser.parse_args().folder))
+    parser.add_argument("--out", type=Path, default=OUT)
+    parser.add_argument("--study", type=Path, default=STUDY)
+    args = parser.parse_args()
+    print(main(args.out, study=args.study))

@@ -7,12 +7,14 @@ crossing, star bundled); a grey cross: not steady within the case's budget; hatc
 outside the model's assumptions. The nonlocal maps are coarser (smaller grids, fewer
 points): the nonlocal model costs about 30x the local one.
 
-Run the four studies, then this script::
+``main`` runs the four studies ``studies/regime_map_<panel>.toml`` into
+``out/regime_map_<panel>`` (the missing cases only; or draws what the commands below
+computed) and draws ``out/regime_map.png``::
 
     for s in pair_local pair_nonlocal ring_local ring_nonlocal; do
         bundling-pde study studies/regime_map_$s.toml --out output/regime_map_$s
     done
-    python scripts/plot_regime_map.py     # docs/figures/regime_map.png
+    python scripts/plot_regime_map.py --figure docs/figures/regime_map.png
 """
 
 from __future__ import annotations
@@ -26,10 +28,27 @@ from matplotlib.colors import LogNorm
 
 from bundling_pde.analysis.diagnostics import SLOPE_LIMIT
 from bundling_pde.io.plotting import save_figure
+from bundling_pde.study import load_study, run_study
 from bundling_pde.study.table import read_results
 
 ROOT = Path(__file__).parents[1]
-OUT = ROOT / "docs" / "figures" / "regime_map.png"
+OUT = ROOT / "output"
+_TINY = {"options": {"grid_points": 16, "max_steps": 400}}
+QUICK = {  # tests/test_scripts.py: 2 x 2 cases per panel
+    "overrides": {
+        "pair_local": {**_TINY, "grid": {"bu": [1.0, 3.0], "eps_h": [0.1, 0.2]}},
+        "pair_nonlocal": {**_TINY, "grid": {"bu": [1.0, 3.0], "eps_h": [0.1, 0.2]}},
+        "ring_local": {
+            **_TINY,
+            "grid": {"ring.bu": [1.0, 4.0], "ring.num_filaments": [2, 3]},
+        },
+        "ring_nonlocal": {
+            **_TINY,
+            "grid": {"ring.bu": [1.0, 4.0], "ring.num_filaments": [2, 3]},
+        },
+    },
+    "workers": 0,
+}
 MARKERS = {"bent": "o", "crossing": "s", "bundled": "*"}
 PANELS = {  # study: (x key, y key, y label)
     "pair_local": ("bu", "eps_h", r"$\epsilon_h = h_0/L$"),
@@ -91,12 +110,25 @@ def panel(ax, rows, xkey, ykey, ylabel, norm):
     return mesh
 
 
-def main(folder: Path = ROOT / "output", out: Path = OUT) -> Path:
-    """Draw the four maps from ``folder/regime_map_<panel>/results.csv``."""
-    tables = {
-        name: read_results(folder / f"regime_map_{name}" / "results.csv")
-        for name in PANELS
-    }
+def main(
+    out: Path = OUT,
+    *,
+    figure: Path | None = None,
+    overrides: dict | None = None,
+    workers=None,
+) -> dict:
+    """Run the four studies into ``out/regime_map_<panel>``, draw the maps into
+    `figure` (default ``out/regime_map.png``); return {panel: [(x, y, regime)]}."""
+    out = Path(out)
+    tables = {}
+    for name in PANELS:
+        folder = out / f"regime_map_{name}"
+        study = load_study(
+            ROOT / "studies" / f"regime_map_{name}.toml",
+            overrides=(overrides or {}).get(name),
+        )
+        run_study(study, folder, workers=workers)
+        tables[name] = read_results(folder / "results.csv")
     energies = [
         r["bending_energy_1"]
         for t in tables.values()
@@ -135,13 +167,16 @@ def main(folder: Path = ROOT / "output", out: Path = OUT) -> Path:
         "(pair: bases h0 apart; rings: eps_h = 0.1)",
         fontsize=10,
     )
-    save_figure(fig, out)
-    return out
+    save_figure(fig, figure or out / "regime_map.png")
+    return {
+        name: [(r[PANELS[name][0]], r[PANELS[name][1]], r["regime"]) for r in rows]
+        for name, rows in tables.items()
+    }
 
 
 if __name__ == "__main__":
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--folder", type=Path, default=ROOT / "output")
     parser.add_argument("--out", type=Path, default=OUT)
+    parser.add_argument("--figure", type=Path, default=None)
     args = parser.parse_args()
-    print(main(args.folder, args.out))
+    main(args.out, figure=args.figure)

@@ -2,10 +2,12 @@
 co-rotating distance after the reversal, one panel per reversal pattern, one line per
 setting, and the table of whether and when the reversed filaments separate.
 
+``main`` runs the study into `out` (the missing cases only; or draws what
+``bundling-pde study studies/unbundling_n6.toml --out output/unbundling_n6``
+computed), draws ``out/unbundling.png`` and writes the table ``out/unbundling.md``.
 Run::
 
-    bundling-pde study studies/unbundling_n6.toml --out output/unbundling_n6
-    python scripts/plot_unbundling_study.py   # output/unbundling_n6/unbundling.png
+    python scripts/plot_unbundling_study.py [--out output/unbundling_n6] [--study S]
 """
 
 from __future__ import annotations
@@ -16,9 +18,20 @@ from pathlib import Path
 import matplotlib.pyplot as plt
 
 from bundling_pde.io.plotting import COLORS, save_figure
+from bundling_pde.study import load_study, run_study
 from bundling_pde.study.table import read_results
 
-FOLDER = Path(__file__).parents[1] / "output" / "unbundling_n6"
+ROOT = Path(__file__).parents[1]
+STUDY = ROOT / "studies" / "unbundling_n6.toml"
+OUT = ROOT / "output" / "unbundling_n6"
+QUICK = {  # tests/test_scripts.py: the first setting, one pattern, a short run
+    "overrides": {
+        "options": {"grid_points": 16, "t_end": 0.02},
+        "grid": {"reversed": [[1, 4]]},
+        "variant": [{"name": "baseline (Bu_j = 40)"}],
+    },
+    "workers": 0,
+}
 PATTERNS = {
     "[1]": "one",
     "[1, 2]": "two adjacent",
@@ -54,8 +67,12 @@ def table(rows: list[dict]) -> str:
     return "\n".join(lines) + "\n"
 
 
-def main(folder: Path = FOLDER) -> Path:
-    """Draw the distances, write ``unbundling.md``; return the picture's path."""
+def main(
+    out: Path = OUT, *, study: Path = STUDY, overrides: dict | None = None, workers=None
+) -> list[dict]:
+    """Run the study, draw the distances, write ``unbundling.md``; return the rows."""
+    folder = Path(out)
+    run_study(load_study(study, overrides=overrides), folder, workers=workers)
     rows = read_results(folder / "results.csv")
     (folder / "unbundling.md").write_text(table(rows))
     fig, axes = plt.subplots(
@@ -81,10 +98,13 @@ def main(folder: Path = FOLDER) -> Path:
     axes[0].set_ylabel("closest reversed / co-rotating distance / h0")
     handles, labels = axes[0].get_legend_handles_labels()
     fig.legend(handles, labels, fontsize=7, loc="outside right center")
-    return save_figure(fig, folder / "unbundling.png")
+    save_figure(fig, folder / "unbundling.png")
+    return rows
 
 
 if __name__ == "__main__":
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--folder", type=Path, default=FOLDER)
-    print(main(parser.parse_args().folder))
+    parser.add_argument("--out", type=Path, default=OUT)
+    parser.add_argument("--study", type=Path, default=STUDY)
+    args = parser.parse_args()
+    print(main(args.out, study=args.study)[0])

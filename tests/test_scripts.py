@@ -164,7 +164,39 @@ def check_experiments(result, out):
         assert abs(intercept) < 1e-6 * omega.max()  # proportional, not only linear
 
 
+def check_plot_hysteresis_study(result, out):
+    """Fig. 7 from its study: raising Bu crosses between 2 and 2.5, lowering it
+    returns to bent below that (hysteresis)."""
+    assert result["up"] == [2.25]
+    assert len(result["down"]) == 1 and result["down"][0] < result["up"][0]
+
+
+def check_plot_fig19_inset(result, out):
+    """The local fold near the paper's 2.15 band; the nonlocal one over 20 % higher."""
+    (_, local), (_, nonlocal_) = result["local"][0], result["nonlocal"][0]
+    assert 1.95 < local < 2.35
+    assert nonlocal_ > 1.2 * local
+
+
+def check_plot_error_map(result, out):
+    """The nonlocal model raises the crossing onset by more than 20 % at eps_h = 0.1."""
+    assert result[("nonlocal", 0.001, 0.1)] > 0.2
+
+
+def check_plot_regime_map(result, out):
+    """Bent at Bu = 1, crossing at 3 for the local pair; the nonlocal pair at
+    eps_h = 0.2 is still bent at Bu = 3 (its onset is higher)."""
+    local = {(x, y): r for x, y, r in result["pair_local"]}
+    nonlocal_ = {(x, y): r for x, y, r in result["pair_nonlocal"]}
+    assert local[(1.0, 0.1)] == "bent" and local[(3.0, 0.2)] == "crossing"
+    assert nonlocal_[(3.0, 0.2)] == "bent"
+
+
 CHECKS = {
+    "plot_hysteresis_study": check_plot_hysteresis_study,
+    "plot_fig19_inset": check_plot_fig19_inset,
+    "plot_error_map": check_plot_error_map,
+    "plot_regime_map": check_plot_regime_map,
     "tip_model": check_tip_model,
     "asymptotics": check_asymptotics,
     "hysteresis": check_hysteresis,

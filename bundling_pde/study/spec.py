@@ -67,8 +67,16 @@ class Study:
         return (["variant"] if self.variants else []) + list(self.grid)
 
 
-def load_study(path: str | Path) -> Study:
-    """Read and check a study file (a scene path in it is relative to the file)."""
+def load_study(path: str | Path, *, overrides: dict | None = None) -> Study:
+    """Read and check a study file (a scene path in it is relative to the file).
+
+    Args:
+        path: the study file
+        overrides (dict or None): changes to the file (e.g. a quick trial at a
+            coarser grid): ``options`` and ``grid`` entries replace those of the
+            file key by key (grid keys dotted); ``task``, ``scene`` and ``variant``
+            replace the file's
+    """
     path = Path(path)
     try:
         text = path.read_text(encoding="utf-8")
@@ -82,12 +90,27 @@ def load_study(path: str | Path) -> Study:
         data = tomllib.loads(text)
     except tomllib.TOMLDecodeError as err:
         raise ValueError(f"study file {path}: not valid TOML ({err})") from None
+    if overrides:
+        data = _override(data, overrides)
     try:
         study = parse_study(data, base_dir=path.parent)
     except ValueError as err:
         raise ValueError(f"study file {path}: {err}") from None
     study.source = path
     return study
+
+
+def _override(data: dict, overrides: dict) -> dict:
+    """`data` with `overrides` applied (see :func:`load_study`)."""
+    out = dict(data)
+    for key, value in overrides.items():
+        if key == "options":
+            out["options"] = {**data.get("options", {}), **value}
+        elif key == "grid":
+            out["grid"] = {**flatten_keys(data.get("grid", {})), **value}
+        else:
+            out[key] = value
+    return out
 
 
 def parse_study(data: dict[str, Any], *, base_dir: str | Path = ".") -> Study:
