@@ -408,6 +408,7 @@ def test_scheduler_and_two_worker_processes_like_a_cluster(tmp_path):
         ("error_map_small", "continue", 6),
         ("fig19_inset", "continue", 12),
         ("unbundling_n6", "reverse", 48),
+        ("unbundling_n6_coarse", "reverse", 8),
         ("regime_map_pair_local", "steady", 55),
         ("regime_map_pair_nonlocal", "steady", 15),
         ("regime_map_ring_local", "steady", 42),
