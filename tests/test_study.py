@@ -224,6 +224,17 @@ def test_study_table_rows_physics_and_resume(tmp_path):
     assert run_study(study, out, workers=0, progress=False)["computed"] == 0
 
 
+def test_same_study_twice_gives_the_same_table_but_wall_time(tmp_path):
+    study = load_study(write(tmp_path, SMALL))
+    tables = []
+    for name in ("first", "second"):
+        run_study(study, tmp_path / name, workers=0, progress=False)
+        tables.append(read_table(tmp_path / name / "results.csv"))
+    assert without_wall_time(tables[0]) == without_wall_time(tables[1])
+    assert [r["wall_time"] for r in tables[0]] != [r["wall_time"] for r in tables[1]]
+    assert len(tables[0][0]) > 30  # the whole summary, flattened, is compared
+
+
 def test_failing_case_records_its_error_and_the_others_go_on(tmp_path):
     data = {
         "task": "reverse",

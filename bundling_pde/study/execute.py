@@ -185,30 +185,27 @@ def run_study(
         if book.done(case):
             continue
         error = _invalid(case)
-        if error is not None:
-            book.add(
-                case,
-                {
-                    "status": "invalid",
-                    "error": error,
-                    "summary": None,
-                    "wall_time": 0.0,
-                },
-            )
-        else:
+        if error is None:
             todo.append(case)
+        else:
+            book.add(case, {"status": "invalid", "error": error, "summary": None})
     book.write_table()
+    dask = _client(workers, scheduler) if todo and workers != 0 else None
     bar = _Progress(len(study.cases), len(study.cases) - len(todo), progress)
     try:
-        if todo and workers == 0:
+        if dask is not None:
+            _run_on_dask(study, todo, out, book, bar, dask[0])
+        else:
             for case in todo:
                 bar.running(1)
                 book.add(case, run_case(_payload(study, case, out)))
                 bar.finished()
-        elif todo:
-            _run_on_dask(study, todo, out, book, bar, workers, scheduler)
     finally:
         bar.close()
+        if dask is not None:
+            dask[0].close()
+            if dask[1] is not None:
+                dask[1].close()
     status = [book.records[c.key]["status"] for c in study.cases]
     return {
         "results": str(out / "results.csv"),
@@ -221,36 +218,30 @@ def run_study(
     }
 
 
-def _run_on_dask(study, todo: Sequence[Case], out, book, bar, workers, scheduler):
-    """Submit `todo`, record each case as it completes."""
+def _run_on_dask(study, todo: Sequence[Case], out, book, bar, client):
+    """Submit `todo` to `client`, record each case as it completes."""
     from distributed import as_completed
 
-    client, cluster = _client(workers, scheduler)
-    try:
-        futures = {
-            client.submit(
-                run_case, _payload(study, c, out), pure=False, key=f"case-{c.key}"
-            ): c
-            for c in todo
-        }
-        bar.running(_slots(client))
-        for future in as_completed(futures):
-            case = futures[future]
-            try:
-                result = future.result()
-            except Exception as err:  # noqa: BLE001 - e.g. the worker died
-                result = {
-                    "status": "failed",
-                    "error": " ".join(f"{type(err).__name__}: {err}".split()),
-                    "summary": None,
-                    "wall_time": None,
-                }
-            book.add(case, result)
-            bar.finished()
-    finally:
-        client.close()
-        if cluster is not None:
-            cluster.close()
+    futures = {
+        client.submit(
+            run_case, _payload(study, c, out), pure=False, key=f"case-{c.key}"
+        ): c
+        for c in todo
+    }
+    bar.running(_slots(client))
+    for future in as_completed(futures):
+        case = futures[future]
+        try:
+            result = future.result()
+        except Exception as err:  # noqa: BLE001 - e.g. the worker died
+            result = {
+                "status": "failed",
+                "error": " ".join(f"{type(err).__name__}: {err}".split()),
+                "summary": None,
+                "wall_time": None,
+            }
+        book.add(case, result)
+        bar.finished()
 
 
 def _slots(client) -> int:
