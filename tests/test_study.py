@@ -417,6 +417,7 @@ def test_scheduler_and_two_worker_processes_like_a_cluster(tmp_path):
         ("hysteresis", "sweep", 2),
         ("error_map", "continue", 75),
         ("error_map_small", "continue", 6),
+        ("error_map_n32", "continue", 75),
         ("fig19_inset", "continue", 12),
         ("unbundling_n6", "reverse", 48),
         ("unbundling_n6_coarse", "reverse", 8),
