@@ -26,7 +26,7 @@ Wall times: best of three for runs under 0.5 s, after one warm-up run per conten
 and problem (compilation, caches).
 
     python benchmarks/bench_peers.py              # the whole matrix, ~10-20 min
-    python benchmarks/bench_peers.py --quick      # three cells, short ladder, ~1 min
+    python benchmarks/bench_peers.py --quick      # three cells, short ladder, small budgets
     python benchmarks/bench_peers.py --cells pair60 n16 --budget 30
     python benchmarks/bench_peers.py --step-cost  # our cost per step against N only
 """
@@ -169,6 +169,10 @@ def run_cvode_band(eq, t_end, rtol, atol=None):
 
 RUN_BUDGET = 30.0
 """float: wall-time budget of one SciPy BDF run (it crawls at tight tolerances)"""
+BUDGETS = {"budget": 300.0, "pypde_budget": 20.0, "run_budget": RUN_BUDGET}
+"""dict: wall-time budgets (s) of a cell, of py-pde's ScipySolver, of one SciPy run"""
+QUICK_BUDGETS = {"budget": 15.0, "pypde_budget": 2.0, "run_budget": 3.0}
+"""dict: the budgets of ``--quick``: the whole run stays near a minute"""
 
 
 def run_scipy_bdf(eq, t_end, rtol):
@@ -359,8 +363,15 @@ def step_cost(counts=(4, 8, 16), t_end=0.5, rtol=1e-4) -> None:
         print(f"  {method:6s} cost per step ~ N^{fit:.2f}")
 
 
-def main(cells, *, quick: bool = False, budget: float = 300.0, pypde_budget=20.0):
+def main(
+    cells, *, quick: bool = False, budget=None, pypde_budget=None, run_budget=None
+):
+    global RUN_BUDGET
     ladder = QUICK_LADDER if quick else LADDER
+    defaults = QUICK_BUDGETS if quick else BUDGETS
+    budget = defaults["budget"] if budget is None else budget
+    pypde_budget = defaults["pypde_budget"] if pypde_budget is None else pypde_budget
+    RUN_BUDGET = defaults["run_budget"] if run_budget is None else run_budget
     results = [run_cell(key, ladder, budget, pypde_budget) for key in cells]
     print()
     print(table(results))
@@ -375,12 +386,25 @@ if __name__ == "__main__":
         "--quick", action="store_true", help="three cells, 3 tolerances"
     )
     parser.add_argument("--cells", nargs="*", choices=sorted(CELLS), default=None)
-    parser.add_argument("--budget", type=float, default=300.0, help="s per cell")
-    parser.add_argument("--pypde-budget", type=float, default=20.0)
+    parser.add_argument(
+        "--budget", type=float, default=None, help="s per cell (300, quick 15)"
+    )
+    parser.add_argument(
+        "--pypde-budget", type=float, default=None, help="s (20, quick 2)"
+    )
+    parser.add_argument(
+        "--run-budget", type=float, default=None, help="s per SciPy run (30, quick 3)"
+    )
     parser.add_argument("--step-cost", action="store_true", help="only step cost vs N")
     args = parser.parse_args()
     if args.step_cost:
         step_cost()
         raise SystemExit
     chosen = args.cells or (list(QUICK_CELLS) if args.quick else list(CELLS))
-    main(chosen, quick=args.quick, budget=args.budget, pypde_budget=args.pypde_budget)
+    main(
+        chosen,
+        quick=args.quick,
+        budget=args.budget,
+        pypde_budget=args.pypde_budget,
+        run_budget=args.run_budget,
+    )

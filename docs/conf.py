@@ -19,7 +19,9 @@ sys.path.insert(0, str(HERE / "_ext"))
 sys.path.insert(0, str(HERE.parent))
 
 # autosummary imports every submodule; ``python -m bundling_pde`` would run the CLI
-sys.modules.setdefault("bundling_pde.__main__", types.ModuleType("bundling_pde.__main__"))
+sys.modules.setdefault(
+    "bundling_pde.__main__", types.ModuleType("bundling_pde.__main__")
+)
 
 project = "bundling_pde"
 author = "bundling_pde developers"

@@ -73,7 +73,9 @@ def write_page_3d(run_file: str, path: Path = PAGE_3D) -> Path:
 
     write_html(run_file, path)
     page = path.read_text()
-    inline = re.compile(r'<script(?: type="text/javascript")?>/\*\*\s*\* plotly\.js.*?</script>', re.S)
+    inline = re.compile(
+        r'<script(?: type="text/javascript")?>/\*\*\s*\* plotly\.js.*?</script>', re.S
+    )
     page, count = inline.subn('<script src="plotly.min.js"></script>', page, count=1)
     if count != 1:
         raise SystemExit("page3d: no inlined plotly.js found in the page")
@@ -82,7 +84,9 @@ def write_page_3d(run_file: str, path: Path = PAGE_3D) -> Path:
 
 
 def main(argv: list[str] | None = None) -> int:
-    parser = argparse.ArgumentParser(prog="python -m docs.manifest", description=__doc__.splitlines()[0])
+    parser = argparse.ArgumentParser(
+        prog="python -m docs.manifest", description=__doc__.splitlines()[0]
+    )
     sub = parser.add_subparsers(dest="command", required=True)
     sub.add_parser("check", help="list stale entries")
     p_update = sub.add_parser("update", help="record the entries' files as they are")

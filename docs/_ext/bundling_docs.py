@@ -108,7 +108,9 @@ def check_scene_keys() -> list[str]:
     for table, data in probes.items():
         allowed = _allowed(data)
         if allowed != sorted(SCENE_KEY_HELP[table]):
-            problems.append(f"[{table}] accepts {allowed}, documented {sorted(SCENE_KEY_HELP[table])}")
+            problems.append(
+                f"[{table}] accepts {allowed}, documented {sorted(SCENE_KEY_HELP[table])}"
+            )
     if not _accepts({"filament": pair}) or _accepts(
         {"filament": [pair[0] | {"__probe__": 1}, pair[1]]}
     ):
@@ -128,15 +130,27 @@ class SceneKeys(SphinxDirective):
         for problem in check_scene_keys():
             logger.warning(f"scene keys: {problem}", location=self.get_location())
         defaults = scene_key_defaults()
-        lines = [".. list-table::", "   :header-rows: 1", "", "   * - table", "     - key",
-                 "     - default", "     - meaning"]
+        lines = [
+            ".. list-table::",
+            "   :header-rows: 1",
+            "",
+            "   * - table",
+            "     - key",
+            "     - default",
+            "     - meaning",
+        ]
         for table, keys in SCENE_KEY_HELP.items():
-            name = {"": "(top level)", "filament": "``[[filament]]``"}.get(table, f"``[{table}]``")
+            name = {"": "(top level)", "filament": "``[[filament]]``"}.get(
+                table, f"``[{table}]``"
+            )
             for key, help_text in keys.items():
                 default = defaults.get(table, {}).get(key, "")
-                lines += [f"   * - {name}", f"     - ``{key}``",
-                          f"     - {('``' + default + '``') if default else '-'}",
-                          f"     - {help_text}"]
+                lines += [
+                    f"   * - {name}",
+                    f"     - ``{key}``",
+                    f"     - {('``' + default + '``') if default else '-'}",
+                    f"     - {help_text}",
+                ]
         return self._parse(lines)
 
     def _parse(self, lines):
@@ -150,23 +164,35 @@ class PublicApi(SceneKeys):
 
     def run(self):
         package = importlib.import_module("bundling_pde")
-        lines = [".. list-table::", "   :header-rows: 1", "   :widths: 30 70", "",
-                 "   * - name", "     - what it is"]
+        lines = [
+            ".. list-table::",
+            "   :header-rows: 1",
+            "   :widths: 30 70",
+            "",
+            "   * - name",
+            "     - what it is",
+        ]
         for name in package.__all__:
             obj = getattr(package, name)
             module = getattr(obj, "__module__", "") or ""
             if not module.startswith("bundling_pde"):
-                logger.warning(f"bundling_pde.{name} is not from the package",
-                               location=self.get_location())
+                logger.warning(
+                    f"bundling_pde.{name} is not from the package",
+                    location=self.get_location(),
+                )
             doc = inspect.getdoc(obj) or ""
             if not doc:
-                logger.warning(f"bundling_pde.{name} has no docstring",
-                               location=self.get_location())
+                logger.warning(
+                    f"bundling_pde.{name} has no docstring",
+                    location=self.get_location(),
+                )
             first = [doc.split("\n\n")[0].replace("\n", " ")]
             _escape_bars(None, "", "", None, None, first)
             first = first[0]
-            lines += [f"   * - :py:obj:`{name} <{module}.{obj.__qualname__}>`",
-                      f"     - {first}"]
+            lines += [
+                f"   * - :py:obj:`{name} <{module}.{obj.__qualname__}>`",
+                f"     - {first}",
+            ]
         return self._parse(lines)
 
 
@@ -201,7 +227,9 @@ def _warn_missing_docstring(app, what, name, obj, options, lines):
     if any(part.startswith("_") for part in name.split(".")):
         return
     if not any(line.strip() for line in lines):
-        logger.warning(f"{what} {name} has no docstring", type="bundling", subtype="docstring")
+        logger.warning(
+            f"{what} {name} has no docstring", type="bundling", subtype="docstring"
+        )
 
 
 def _copy_plotly(app, exception):

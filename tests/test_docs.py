@@ -1,0 +1,114 @@
+"""The documentation's stored figures and its gallery follow the code.
+
+The gallery (``docs/gallery``) shows stored figures; ``docs/figures/manifest.json``
+records, per figure, the sha256 of the figure, of the script that draws it and of a
+short list of library modules it depends on. A recorded hash that no longer matches
+means the figure is older than its code: regenerate it (the command is on its
+gallery page) and run ``python -m docs.manifest update KEY``.
+"""
+
+from __future__ import annotations
+
+import importlib.util
+import json
+import re
+from pathlib import Path
+
+import pytest
+
+ROOT = Path(__file__).resolve().parents[1]
+DOCS = ROOT / "docs"
+GALLERY = DOCS / "gallery"
+
+
+def _manifest_module():
+    spec = importlib.util.spec_from_file_location("docs_manifest", DOCS / "manifest.py")
+    module = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(module)
+    return module
+
+
+MANIFEST = _manifest_module()
+ENTRIES = MANIFEST.load()
+
+
+@pytest.mark.parametrize("key", sorted(ENTRIES))
+def test_stored_figure_is_current(key):
+    """Every file a stored figure depends on hashes as recorded when it was drawn."""
+    entry = ENTRIES[key]
+    assert set(entry["sha256"]) == set(MANIFEST.tracked(entry)), "hashes not recorded"
+    assert MANIFEST.stale(entry) == [], (
+        f"{key} is older than its code: rerun `{entry['command'].splitlines()[0]}`, "
+        f"copy the figure to {entry['figures']} and `python -m docs.manifest update {key}`"
+    )
+
+
+def test_stale_detects_a_changed_dependency(tmp_path, monkeypatch):
+    """The check fails when one byte of a dependency changes, and update repairs it."""
+    (tmp_path / "fig.png").write_bytes(b"png")
+    (tmp_path / "draw.py").write_text("x = 1\n")
+    monkeypatch.setattr(MANIFEST, "ROOT", tmp_path)
+    entry = {"figures": ["fig.png"], "script": "draw.py", "depends": [], "sha256": {}}
+    entry["sha256"] = {p: MANIFEST.sha256(p) for p in MANIFEST.tracked(entry)}
+    assert MANIFEST.stale(entry) == []
+    (tmp_path / "draw.py").write_text("x = 2\n")
+    assert MANIFEST.stale(entry) == ["draw.py: changed"]
+    (tmp_path / "fig.png").unlink()
+    assert MANIFEST.stale(entry) == ["fig.png: missing", "draw.py: changed"]
+
+
+def test_every_stored_figure_is_in_the_manifest():
+    """No picture in docs/figures is shown without a record of what drew it."""
+    recorded = {f for entry in ENTRIES.values() for f in entry["figures"]}
+    stored = {str(p.relative_to(ROOT)) for p in (DOCS / "figures").glob("*.png")}
+    assert stored - recorded == set()
+
+
+def test_every_script_has_a_gallery_page():
+    """The docs' sources show every figure script of scripts/ on a gallery page."""
+    pages = "\n".join(p.read_text() for p in GALLERY.glob("*.md"))
+    included = set(
+        re.findall(r"```\{literalinclude\} \.\./\.\./(scripts/\w+\.py)", pages)
+    )
+    scripts = {str(p.relative_to(ROOT)) for p in (ROOT / "scripts").glob("*.py")}
+    assert scripts - included == set()
+
+
+def test_every_manifest_entry_has_its_gallery_page():
+    """Each entry's page exists, shows its figures and names its command."""
+    for key, entry in ENTRIES.items():
+        page = (GALLERY / f"{key}.md").read_text()
+        for figure in entry["figures"]:
+            assert Path(figure).name in page, (key, figure)
+        assert entry["command"] in page, key
+        assert f"python -m docs.manifest update {key}" in page
+
+
+def test_3d_page_loads_nothing_from_a_network():
+    """The gallery's 3D page takes plotly.js from the docs' _static folder."""
+    page = MANIFEST.PAGE_3D.read_text()
+    assert '<script src="plotly.min.js"></script>' in page
+    assert re.search(r"""src=["']https?:""", page) is None
+    assert len(page) < 2_000_000  # plotly.js (4.8 MB) is not inlined
+
+
+def test_manifest_entries_have_the_documented_fields():
+    """Each entry has exactly the fields docs/manifest.py reads and writes."""
+    data = json.loads((DOCS / "figures" / "manifest.json").read_text())
+    for entry in data.values():
+        assert set(entry) == {"figures", "script", "command", "depends", "sha256"}
+
+
+def test_scene_key_table_matches_the_parser():
+    """The scene-key table of the docs lists exactly the keys the parser accepts, and
+    the check notices a key the parser does not know."""
+    pytest.importorskip("sphinx")
+    spec = importlib.util.spec_from_file_location(
+        "bundling_docs", DOCS / "_ext" / "bundling_docs.py"
+    )
+    ext = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(ext)
+    assert ext.check_scene_keys() == []
+    ext.SCENE_KEY_HELP["repulsion"]["prefactor"] = "not a key"
+    problems = ext.check_scene_keys()
+    assert len(problems) == 1 and problems[0].startswith("[repulsion] accepts")
