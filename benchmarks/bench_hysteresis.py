@@ -9,7 +9,8 @@ Run: ``python benchmarks/bench_hysteresis.py``
 from __future__ import annotations
 
 import json
-import time
+
+from budget import load, timed
 
 from bundling_pde.analysis.continuation import continue_branch
 from bundling_pde.io.sweeps import default_bu_values, hysteresis
@@ -17,19 +18,24 @@ from bundling_pde.model.scene import Scene
 
 
 def main(grid_points: int = 128, num: int = 61) -> dict:
+    load_before = load()
     scene = Scene.two_filaments(1.0)
-    start = time.perf_counter()
-    branch = continue_branch(scene, bu_max=3.0, grid_points=grid_points, max_folds=1)
-    t_fold = time.perf_counter() - start
-    start = time.perf_counter()
-    res = hysteresis(scene, default_bu_values(num), grid_points=grid_points)
-    t_hyst = time.perf_counter() - start
+    t_fold, cpu_fold, branch = timed(
+        lambda: continue_branch(scene, bu_max=3.0, grid_points=grid_points, max_folds=1)
+    )
+    t_hyst, cpu_hyst, res = timed(
+        lambda: hysteresis(scene, default_bu_values(num), grid_points=grid_points)
+    )
     return {
+        "load_before": load_before,
         "fold_bu": branch.folds[0].bu,
         "fold_continuation_s": t_fold,
+        "fold_continuation_cpu_s": cpu_fold,
         "hysteresis_s": t_hyst,
+        "hysteresis_cpu_s": cpu_hyst,  # with the finished worker processes
         "hysteresis_values": 2 * len(res["up"].bu),
         "sweep_s": {k: v.wall_time for k, v in res.items()},
+        "load_after": load(),
     }
 
 

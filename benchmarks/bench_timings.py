@@ -15,11 +15,10 @@
 from __future__ import annotations
 
 import tempfile
-import time
 from pathlib import Path
 
 import numpy as np
-from budget import best_of
+from budget import best_of, load, timed
 
 from bundling_pde.io.playback import play
 from bundling_pde.io.run import make_pde, solve_scene
@@ -62,14 +61,15 @@ def newton():
 
 
 def bisection():
-    start = time.perf_counter()
-    crit = critical_bundling_number(
-        Scene.two_filaments(2.0), 2.0, 2.2, grid_points=128, bu_tol=1e-3
+    wall, cpu, crit = timed(
+        lambda: critical_bundling_number(
+            Scene.two_filaments(2.0), 2.0, 2.2, grid_points=128, bu_tol=1e-3
+        )
     )
     print(
         f"bisection for the crossing onset, n = 128: bracket "
         f"[{crit['bracket'][0]:.5f}, {crit['bracket'][1]:.5f}], {crit['runs']} runs, "
-        f"{time.perf_counter() - start:.1f} s"
+        f"{wall:.1f} s wall, {cpu:.1f} s CPU"
     )
 
 
@@ -83,16 +83,19 @@ def playback():
             interval=0.05,
             storage_path=run_file,
         )
-        start = time.perf_counter()
-        summary = play(run_file, Path(tmp) / "play", movie=True)
+        wall, cpu, summary = timed(
+            lambda: play(run_file, Path(tmp) / "play", movie=True)
+        )
         print(
             f"playback of a Bu = 30, n = 128 run to t = 2 ({summary['movie_frames']} "
-            f"frames, with movie): {time.perf_counter() - start:.1f} s"
+            f"frames, with movie): {wall:.1f} s wall, {cpu:.1f} s CPU"
         )
 
 
 if __name__ == "__main__":
+    print(load())
     factorizations()
     newton()
     bisection()
     playback()
+    print(load())

@@ -5,11 +5,15 @@ SciPy routes call) so that it raises :class:`OutOfBudget` once the budget is spe
 recording the largest time reached. :class:`OutOfBudget` derives from
 ``BaseException`` so that solvers which treat any ``Exception`` in the rate as NaN
 (py-pde's adaptive Euler) still stop. :func:`best_of` times a run as the best of a
-few repeats.
+few repeats. :func:`timed` measures one call's wall time and CPU time (this
+process and its finished children), :func:`load` the load average, so a quoted
+number says how busy the machine was.
 """
 
 from __future__ import annotations
 
+import os
+import resource
 import time
 
 
@@ -55,3 +59,22 @@ def best_of(run, repeats: int = 3, long: float = 2.0):
         if wall > long:
             break
     return wall, result
+
+
+def cpu_seconds() -> float:
+    """CPU time (user + system) of this process and of its waited-for children."""
+    own = resource.getrusage(resource.RUSAGE_SELF)
+    children = resource.getrusage(resource.RUSAGE_CHILDREN)
+    return own.ru_utime + own.ru_stime + children.ru_utime + children.ru_stime
+
+
+def timed(run):
+    """Wall time, CPU time (:func:`cpu_seconds`) and result of one call of ``run()``."""
+    wall, cpu = time.perf_counter(), cpu_seconds()
+    result = run()
+    return time.perf_counter() - wall, cpu_seconds() - cpu, result
+
+
+def load() -> str:
+    """The 1, 5 and 15 minute load averages, as ``uptime`` prints them."""
+    return "load average: " + ", ".join(f"{v:.2f}" for v in os.getloadavg())
