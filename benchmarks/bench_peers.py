@@ -19,7 +19,9 @@ runs in turn, so that load on the shared machine hits all of them alike):
 Every contender runs from the straight start to ``t_end`` at ``rtol`` on a ladder,
 ``atol = rtol / 100``. Its error is the largest deviation of a filament tip from a
 tight run of the same discretisation (CVODE with our Jacobian at rtol 1e-12, atol
-1e-14; for N = 16 at rtol 1e-10, atol 1e-12, to keep the reference within minutes). At a target
+1e-14; for N = 16 at rtol 1e-10, atol 1e-12, to keep the reference within minutes;
+with ``--quick`` CVODE fd-band at rtol 1e-10, atol 1e-12, which takes seconds where the
+guarded run takes minutes). At a target
 error E (1e-6 and 1e-8) a contender's cost is the wall time of its fastest run that
 reliably meets E (that run and every tighter one of the ladder have error <= E); the table prints the others' cost over ours (above 1: ours is faster).
 Wall times: best of three for runs under 0.5 s, after one warm-up run per contender
@@ -256,13 +258,19 @@ def run_pypde(eq, t_end, rtol, budget):
 
 
 # -- the matrix ------------------------------------------------------------------------
-def run_cell(key: str, ladder, budget: float, pypde_budget: float) -> dict:
+def run_cell(
+    key: str, ladder, budget: float, pypde_budget: float, *, quick: bool = False
+) -> dict:
     label, make_scene, t_end = CELLS[key]
     eq = make_pde(make_scene())
     eq.check_guards = False  # the reference run only
     rows = eq.get_initial_state(N_POINTS).data.shape[0]
-    ref_rtol = 1e-12 if rows <= 16 else 1e-10  # N = 16: minutes otherwise
-    ref_data = run_cvode_ours(eq, t_end, ref_rtol, atol=ref_rtol / 100)
+    if quick:  # CVODE without the guard rails (run after every step): seconds
+        ref_rtol = 1e-10
+        ref_data = run_cvode_band(eq, t_end, ref_rtol, atol=ref_rtol / 100)
+    else:
+        ref_rtol = 1e-12 if rows <= 16 else 1e-10  # N = 16: minutes otherwise
+        ref_data = run_cvode_ours(eq, t_end, ref_rtol, atol=ref_rtol / 100)
     eq.check_guards = True
     ref = tips(eq, ref_data)
     print(f"\n{label}: {rows} fields x {N_POINTS} points, to t = {t_end}")
@@ -372,7 +380,9 @@ def main(
     budget = defaults["budget"] if budget is None else budget
     pypde_budget = defaults["pypde_budget"] if pypde_budget is None else pypde_budget
     RUN_BUDGET = defaults["run_budget"] if run_budget is None else run_budget
-    results = [run_cell(key, ladder, budget, pypde_budget) for key in cells]
+    results = [
+        run_cell(key, ladder, budget, pypde_budget, quick=quick) for key in cells
+    ]
     print()
     print(table(results))
     if not quick:

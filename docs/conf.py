@@ -33,6 +33,7 @@ extensions = [
     "sphinx.ext.autosummary",
     "sphinx.ext.napoleon",
     "sphinx.ext.mathjax",
+    "sphinx-mathjax-offline",  # MathJax from _static: the site works without a network
     "sphinx.ext.viewcode",
     "sphinxarg.ext",
     "bundling_docs",

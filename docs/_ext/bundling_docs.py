@@ -148,7 +148,7 @@ class SceneKeys(SphinxDirective):
                 lines += [
                     f"   * - {name}",
                     f"     - ``{key}``",
-                    f"     - {('``' + default + '``') if default else '-'}",
+                    f"     - {('``' + default + '``') if default else '(none)'}",
                     f"     - {help_text}",
                 ]
         return self._parse(lines)
@@ -243,7 +243,50 @@ def _copy_plotly(app, exception):
     shutil.copyfile(source, target)
 
 
+def cli_parser():
+    """:func:`bundling_pde.cli.build_parser` with its help texts made safe for rST
+    (``|dr/dt|`` is an absolute value, not a substitution): for sphinx-argparse."""
+    import argparse
+
+    from bundling_pde.cli import build_parser
+
+    def escape(parser):
+        for action in parser._actions:
+            if action.help:
+                action.help = action.help.replace("|", "\\|")
+            if isinstance(action, argparse._SubParsersAction):
+                for sub in action.choices.values():
+                    escape(sub)
+                for choice in action._choices_actions:
+                    if choice.help:
+                        choice.help = choice.help.replace("|", "\\|")
+        if parser.description:
+            parser.description = parser.description.replace("|", "\\|")
+        return parser
+
+    return escape(build_parser())
+
+
+def _patch_autosummary() -> None:
+    """Autosummary's one-line summaries skip autodoc's docstring events: escape the
+    bars of ``|x|`` in them too."""
+    from sphinx.ext import autosummary
+
+    if getattr(autosummary.extract_summary, "_bundling", False):
+        return
+    original = autosummary.extract_summary
+
+    def extract_summary(doc, settings):
+        doc = list(doc)
+        _escape_bars(None, "", "", None, None, doc)
+        return original(doc, settings)
+
+    extract_summary._bundling = True
+    autosummary.extract_summary = extract_summary
+
+
 def setup(app):
+    _patch_autosummary()
     app.add_directive("bundling-scene-keys", SceneKeys)
     app.add_directive("bundling-public-api", PublicApi)
     app.connect("autodoc-process-docstring", _escape_bars)
