@@ -9,8 +9,12 @@ them changes without the figure being regenerated and recorded again::
     python -m docs.manifest check            # stale entries, exit status 1 if any
     python -m docs.manifest update KEY ...   # record KEY's files as they are now
     python -m docs.manifest page3d RUN.h5    # the 3D page of the gallery from a run
+    python -m docs.manifest rename OLD NEW   # a dependency moved without changing
 
 ``update`` is run after the regenerated figure has been copied over the stored one.
+``rename`` is for a module that was moved or split without a change of behaviour: it
+replaces the path OLD by NEW (one or more paths) in every entry and records only
+their hashes, so the figures' other files are still checked.
 """
 
 from __future__ import annotations
@@ -65,6 +69,21 @@ def update(keys: list[str]) -> None:
     MANIFEST.write_text(json.dumps(data, indent=1) + "\n")
 
 
+def rename(old: str, new: list[str]) -> list[str]:
+    """Replace the dependency `old` by the paths `new` in every entry; the keys of
+    the entries changed."""
+    data, changed = load(), []
+    for key, entry in data.items():
+        if old in entry["depends"]:
+            k = entry["depends"].index(old)
+            entry["depends"][k : k + 1] = [p for p in new if p not in entry["depends"]]
+            entry["sha256"].pop(old, None)
+            entry["sha256"].update({path: sha256(path) for path in new})
+            changed.append(key)
+    MANIFEST.write_text(json.dumps(data, indent=1) + "\n")
+    return changed
+
+
 def write_page_3d(run_file: str, path: Path = PAGE_3D) -> Path:
     """The gallery's 3D page: :func:`bundling_pde.io.html_view.write_html` of
     `run_file`, with the inlined plotly.js replaced by the copy the docs ship in
@@ -93,9 +112,14 @@ def main(argv: list[str] | None = None) -> int:
     p_update.add_argument("keys", nargs="+")
     p_page = sub.add_parser("page3d", help="the gallery's 3D page from a run file")
     p_page.add_argument("run_file")
+    p_rename = sub.add_parser("rename", help="a dependency moved, unchanged")
+    p_rename.add_argument("old")
+    p_rename.add_argument("new", nargs="+")
     args = parser.parse_args(argv)
     if args.command == "update":
         update(args.keys)
+    elif args.command == "rename":
+        print(" ".join(rename(args.old, args.new)))
     elif args.command == "page3d":
         print(write_page_3d(args.run_file))
     else:

@@ -57,6 +57,30 @@ def test_stale_detects_a_changed_dependency(tmp_path, monkeypatch):
     assert MANIFEST.stale(entry) == ["fig.png: missing", "draw.py: changed"]
 
 
+def test_rename_moves_a_dependency_and_keeps_the_others_checked(tmp_path, monkeypatch):
+    """`rename` swaps the path of a moved module in the entries that use it."""
+    (tmp_path / "docs" / "figures").mkdir(parents=True)
+    for name, text in [
+        ("fig.png", "png"),
+        ("old.py", "a"),
+        ("new.py", "a"),
+        ("s.py", "s"),
+    ]:
+        (tmp_path / name).write_text(text)
+    monkeypatch.setattr(MANIFEST, "ROOT", tmp_path)
+    monkeypatch.setattr(MANIFEST, "MANIFEST", tmp_path / "docs" / "figures" / "m.json")
+    entry = {"figures": ["fig.png"], "script": "s.py", "depends": ["old.py"]}
+    entry["sha256"] = {p: MANIFEST.sha256(p) for p in MANIFEST.tracked(entry)}
+    MANIFEST.MANIFEST.write_text(
+        json.dumps({"fig": entry, "other": entry | {"depends": []}})
+    )
+    assert MANIFEST.rename("old.py", ["new.py"]) == ["fig"]
+    moved = MANIFEST.load()["fig"]
+    assert moved["depends"] == ["new.py"] and MANIFEST.stale(moved) == []
+    (tmp_path / "s.py").write_text("changed")
+    assert MANIFEST.stale(MANIFEST.load()["fig"]) == ["s.py: changed"]
+
+
 def test_every_stored_figure_is_in_the_manifest():
     """No picture in docs/figures is shown without a record of what drew it."""
     recorded = {f for entry in ENTRIES.values() for f in entry["figures"]}
