@@ -17,7 +17,7 @@ demo: $(STAMP)
 	$(BIN)/python scripts/default_scene.py
 
 test: $(STAMP)
-	$(BIN)/ruff check bundling_pde tests scripts benchmarks
+	$(BIN)/ruff check bundling_pde tests scripts benchmarks docs
 	$(BIN)/python -m pytest -q --runslow
 
 # the documentation site, docs/_build/html/index.html (opens from file://, no server)

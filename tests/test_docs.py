@@ -106,6 +106,7 @@ def test_every_manifest_entry_has_its_gallery_page():
             assert Path(figure).name in page, (key, figure)
         assert entry["command"] in page, key
         assert f"python -m docs.manifest update {key}" in page
+        assert f".. bundling-manifest:: {key}" in page  # its dependencies, from the record
 
 
 def test_3d_page_loads_nothing_from_a_network():

@@ -219,6 +219,32 @@ def _escape_bars(app, what, name, obj, options, lines):
         )
 
 
+class ManifestEntry(SceneKeys):
+    """``.. bundling-manifest:: KEY``: the files a stored figure depends on, read from
+    ``docs/figures/manifest.json`` (so a renamed dependency shows at once)."""
+
+    required_arguments = 1
+
+    def run(self):
+        import json
+
+        path = Path(self.env.srcdir) / "figures" / "manifest.json"
+        self.env.note_dependency(str(path))
+        entries = json.loads(path.read_text())
+        key = self.arguments[0]
+        if key not in entries:
+            logger.warning(f"manifest: no entry {key!r}", location=self.get_location())
+            return []
+        entry = entries[key]
+        files = ([entry["script"]] if entry["script"] else []) + entry["depends"]
+        text = (
+            "Depends on (sha256 recorded): "
+            + ", ".join(f"``{f}``" for f in files)
+            + "."
+        )
+        return self._parse([text])
+
+
 def _warn_missing_docstring(app, what, name, obj, options, lines):
     if not getattr(obj, "__module__", "bundling_pde").startswith("bundling_pde"):
         return
@@ -289,6 +315,7 @@ def setup(app):
     _patch_autosummary()
     app.add_directive("bundling-scene-keys", SceneKeys)
     app.add_directive("bundling-public-api", PublicApi)
+    app.add_directive("bundling-manifest", ManifestEntry)
     app.connect("autodoc-process-docstring", _escape_bars)
     app.connect("autodoc-process-docstring", _warn_missing_docstring)
     app.connect("build-finished", _copy_plotly)
