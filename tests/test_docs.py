@@ -106,7 +106,9 @@ def test_every_manifest_entry_has_its_gallery_page():
             assert Path(figure).name in page, (key, figure)
         assert entry["command"] in page, key
         assert f"python -m docs.manifest update {key}" in page
-        assert f".. bundling-manifest:: {key}" in page  # its dependencies, from the record
+        assert (
+            f".. bundling-manifest:: {key}" in page
+        )  # its dependencies, from the record
 
 
 def test_3d_page_loads_nothing_from_a_network():
@@ -124,16 +126,56 @@ def test_manifest_entries_have_the_documented_fields():
         assert set(entry) == {"figures", "script", "command", "depends", "sha256"}
 
 
-def test_scene_key_table_matches_the_parser():
-    """The scene-key table of the docs lists exactly the keys the parser accepts, and
-    the check notices a key the parser does not know."""
+def _extension():
     pytest.importorskip("sphinx")
     spec = importlib.util.spec_from_file_location(
         "bundling_docs", DOCS / "_ext" / "bundling_docs.py"
     )
     ext = importlib.util.module_from_spec(spec)
     spec.loader.exec_module(ext)
+    return ext
+
+
+def test_scene_key_table_matches_the_parser():
+    """The scene-key table of the docs lists exactly the keys the parser accepts, and
+    the check notices a key the parser does not know."""
+    ext = _extension()
     assert ext.check_scene_keys() == []
     ext.SCENE_KEY_HELP["repulsion"]["prefactor"] = "not a key"
     problems = ext.check_scene_keys()
     assert len(problems) == 1 and problems[0].startswith("[repulsion] accepts")
+
+
+def test_missing_docstring_is_flagged_for_public_package_objects_only():
+    """The build's docstring check: a public function of the package without a
+    docstring is flagged; private names, foreign objects and documented ones are not."""
+    ext = _extension()
+
+    def f():
+        pass
+
+    f.__module__ = "bundling_pde.model.x"
+    assert ext.missing_docstring("function", "bundling_pde.model.x.f", f, ["", " "])
+    assert not ext.missing_docstring("function", "bundling_pde.model.x.f", f, ["Doc."])
+    assert not ext.missing_docstring("function", "bundling_pde.model.x._f", f, [])
+    f.__module__ = "collections.abc"
+    assert not ext.missing_docstring("class", "bundling_pde.model.x.Callable", f, [])
+
+
+def test_absolute_value_bars_are_escaped_outside_literals_and_math():
+    """``|dr/dt|`` in prose is text, not an rST substitution; literals, roles and
+    math blocks keep their bars."""
+    ext = _extension()
+    lines = [
+        "max |dr/dt| below ``|x|`` and :math:`|r|`",
+        ".. math::",
+        "    |r - r_0|",
+        "after |a|",
+    ]
+    ext._escape_bars(None, "", "", None, None, lines)
+    assert lines == [
+        "max \\|dr/dt\\| below ``|x|`` and :math:`|r|`",
+        ".. math::",
+        "    |r - r_0|",
+        "after \\|a\\|",
+    ]

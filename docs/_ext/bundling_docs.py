@@ -245,14 +245,19 @@ class ManifestEntry(SceneKeys):
         return self._parse([text])
 
 
-def _warn_missing_docstring(app, what, name, obj, options, lines):
+def missing_docstring(what: str, name: str, obj, lines: list[str]) -> bool:
+    """Whether autodoc documents a public object of the package without a docstring."""
     if not getattr(obj, "__module__", "bundling_pde").startswith("bundling_pde"):
-        return
+        return False
     if what not in ("module", "class", "function", "method", "exception"):
-        return
+        return False
     if any(part.startswith("_") for part in name.split(".")):
-        return
-    if not any(line.strip() for line in lines):
+        return False
+    return not any(line.strip() for line in lines)
+
+
+def _warn_missing_docstring(app, what, name, obj, options, lines):
+    if missing_docstring(what, name, obj, lines):
         logger.warning(
             f"{what} {name} has no docstring", type="bundling", subtype="docstring"
         )
