@@ -19,14 +19,16 @@ runs in turn, so that load on the shared machine hits all of them alike):
 Every contender runs from the straight start to ``t_end`` at ``rtol`` on a ladder,
 ``atol = rtol / 100``. Its error is the largest deviation of a filament tip from a
 tight run of the same discretisation (CVODE with our Jacobian at rtol 1e-12, atol
-1e-14; for N = 16 at rtol 1e-10, atol 1e-12, to keep the reference within minutes). At a target
+1e-14; for N = 16 at rtol 1e-10, atol 1e-12, to keep the reference within minutes;
+with ``--quick`` CVODE fd-band at rtol 1e-10, atol 1e-12, which takes seconds where the
+guarded run takes minutes). At a target
 error E (1e-6 and 1e-8) a contender's cost is the wall time of its fastest run that
 reliably meets E (that run and every tighter one of the ladder have error <= E); the table prints the others' cost over ours (above 1: ours is faster).
 Wall times: best of three for runs under 0.5 s, after one warm-up run per contender
 and problem (compilation, caches).
 
     python benchmarks/bench_peers.py              # the whole matrix, ~10-20 min
-    python benchmarks/bench_peers.py --quick      # three cells, short ladder, ~1 min
+    python benchmarks/bench_peers.py --quick      # three cells, short ladder, small budgets
     python benchmarks/bench_peers.py --cells pair60 n16 --budget 30
     python benchmarks/bench_peers.py --step-cost  # our cost per step against N only
 """
@@ -169,6 +171,10 @@ def run_cvode_band(eq, t_end, rtol, atol=None):
 
 RUN_BUDGET = 30.0
 """float: wall-time budget of one SciPy BDF run (it crawls at tight tolerances)"""
+BUDGETS = {"budget": 300.0, "pypde_budget": 20.0, "run_budget": RUN_BUDGET}
+"""dict: wall-time budgets (s) of a cell, of py-pde's ScipySolver, of one SciPy run"""
+QUICK_BUDGETS = {"budget": 15.0, "pypde_budget": 2.0, "run_budget": 3.0}
+"""dict: the budgets of ``--quick``: the whole run stays near a minute"""
 
 
 def run_scipy_bdf(eq, t_end, rtol):
@@ -252,13 +258,19 @@ def run_pypde(eq, t_end, rtol, budget):
 
 
 # -- the matrix ------------------------------------------------------------------------
-def run_cell(key: str, ladder, budget: float, pypde_budget: float) -> dict:
+def run_cell(
+    key: str, ladder, budget: float, pypde_budget: float, *, quick: bool = False
+) -> dict:
     label, make_scene, t_end = CELLS[key]
     eq = make_pde(make_scene())
     eq.check_guards = False  # the reference run only
     rows = eq.get_initial_state(N_POINTS).data.shape[0]
-    ref_rtol = 1e-12 if rows <= 16 else 1e-10  # N = 16: minutes otherwise
-    ref_data = run_cvode_ours(eq, t_end, ref_rtol, atol=ref_rtol / 100)
+    if quick:  # CVODE without the guard rails (run after every step): seconds
+        ref_rtol = 1e-10
+        ref_data = run_cvode_band(eq, t_end, ref_rtol, atol=ref_rtol / 100)
+    else:
+        ref_rtol = 1e-12 if rows <= 16 else 1e-10  # N = 16: minutes otherwise
+        ref_data = run_cvode_ours(eq, t_end, ref_rtol, atol=ref_rtol / 100)
     eq.check_guards = True
     ref = tips(eq, ref_data)
     print(f"\n{label}: {rows} fields x {N_POINTS} points, to t = {t_end}")
@@ -359,9 +371,18 @@ def step_cost(counts=(4, 8, 16), t_end=0.5, rtol=1e-4) -> None:
         print(f"  {method:6s} cost per step ~ N^{fit:.2f}")
 
 
-def main(cells, *, quick: bool = False, budget: float = 300.0, pypde_budget=20.0):
+def main(
+    cells, *, quick: bool = False, budget=None, pypde_budget=None, run_budget=None
+):
+    global RUN_BUDGET
     ladder = QUICK_LADDER if quick else LADDER
-    results = [run_cell(key, ladder, budget, pypde_budget) for key in cells]
+    defaults = QUICK_BUDGETS if quick else BUDGETS
+    budget = defaults["budget"] if budget is None else budget
+    pypde_budget = defaults["pypde_budget"] if pypde_budget is None else pypde_budget
+    RUN_BUDGET = defaults["run_budget"] if run_budget is None else run_budget
+    results = [
+        run_cell(key, ladder, budget, pypde_budget, quick=quick) for key in cells
+    ]
     print()
     print(table(results))
     if not quick:
@@ -375,12 +396,25 @@ if __name__ == "__main__":
         "--quick", action="store_true", help="three cells, 3 tolerances"
     )
     parser.add_argument("--cells", nargs="*", choices=sorted(CELLS), default=None)
-    parser.add_argument("--budget", type=float, default=300.0, help="s per cell")
-    parser.add_argument("--pypde-budget", type=float, default=20.0)
+    parser.add_argument(
+        "--budget", type=float, default=None, help="s per cell (300, quick 15)"
+    )
+    parser.add_argument(
+        "--pypde-budget", type=float, default=None, help="s (20, quick 2)"
+    )
+    parser.add_argument(
+        "--run-budget", type=float, default=None, help="s per SciPy run (30, quick 3)"
+    )
     parser.add_argument("--step-cost", action="store_true", help="only step cost vs N")
     args = parser.parse_args()
     if args.step_cost:
         step_cost()
         raise SystemExit
     chosen = args.cells or (list(QUICK_CELLS) if args.quick else list(CELLS))
-    main(chosen, quick=args.quick, budget=args.budget, pypde_budget=args.pypde_budget)
+    main(
+        chosen,
+        quick=args.quick,
+        budget=args.budget,
+        pypde_budget=args.pypde_budget,
+        run_budget=args.run_budget,
+    )
