@@ -282,7 +282,8 @@ def _with_sampling(block: dict, values: dict) -> None:
 
 
 def difference(a: dict, b: dict, keys=STATE_KEYS) -> dict[str, Any]:
-    """|a - b| per key, in the shapes of the values (None where a value is None)."""
+    """The absolute difference ``|a - b|`` per key, in the shapes of the values (None
+    where a value is None)."""
     out = {}
     for key in keys:
         if a[key] is None or b[key] is None:
