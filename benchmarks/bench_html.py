@@ -27,9 +27,9 @@ import time
 from pathlib import Path
 
 from bundling_pde.io.html_view import plot_run_3d, write_html
-from bundling_pde.io.run import solve_scene
 from bundling_pde.io.vtk_export import write_vtk
 from bundling_pde.model.scene import Scene
+from bundling_pde.solve.scene import solve_scene
 
 
 def _cpu() -> float:

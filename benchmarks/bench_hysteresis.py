@@ -12,8 +12,8 @@ import json
 import time
 
 from bundling_pde.analysis.continuation import continue_branch
-from bundling_pde.io.sweeps import default_bu_values, hysteresis
 from bundling_pde.model.scene import Scene
+from bundling_pde.study.sweeps import default_bu_values, hysteresis
 
 
 def main(grid_points: int = 128, num: int = 61) -> dict:

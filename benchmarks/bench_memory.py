@@ -1,4 +1,4 @@
-"""Memory estimate of a run (``bundling_pde.io.run.estimate_memory``) against its peak.
+"""Memory estimate of a run (``bundling_pde.solve.scene.estimate_memory``) against its peak.
 
 Each case runs in a fresh process (so peaks do not mix): a line of N filaments 0.5 h0
 apart at Bu = 8, stepped for up to 8 s of wall time; the peak resident memory above
@@ -22,8 +22,8 @@ def measure(num: int, grid_points: int) -> None:
     """Run one case in this process and print estimate and peak."""
     import numpy as np
 
-    from bundling_pde.io.run import estimate_memory, solve_scene
     from bundling_pde.model.scene import Scene
+    from bundling_pde.solve.scene import estimate_memory, solve_scene
 
     scene = Scene(np.c_[0.5 * np.arange(num), np.zeros(num)], 8.0)
     before = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss * 1024

@@ -22,9 +22,10 @@ import time
 import numpy as np
 
 from bundling_pde.analysis.continuation import continue_branch
-from bundling_pde.io.run import make_pde, steady_state
+from bundling_pde.model.factory import make_pde
 from bundling_pde.model.scene import Scene
 from bundling_pde.numerics.newton import newton_steady_state
+from bundling_pde.solve.scene import steady_state
 
 
 def timed(fn):

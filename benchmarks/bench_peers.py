@@ -42,7 +42,7 @@ from budget import OutOfBudget, best_of, limit
 from scipy import sparse
 from scipy.integrate import solve_ivp
 
-from bundling_pde.io.run import make_pde
+from bundling_pde.model.factory import make_pde
 from bundling_pde.model.operators import clamped_free_operators
 from bundling_pde.model.scene import Scene
 from bundling_pde.numerics import rosenbrock as _solver  # noqa: F401  (registers "rosenbrock")

@@ -23,7 +23,7 @@ from budget import best_of
 
 import bundling_pde.numerics.rosenbrock  # noqa: F401
 from bundling_pde.analysis.diagnostics import classify_regime
-from bundling_pde.io.run import make_pde
+from bundling_pde.model.factory import make_pde
 from bundling_pde.model.scene import Scene
 
 

@@ -26,7 +26,7 @@ from budget import OutOfBudget, best_of, limit
 from scipy.integrate import solve_ivp
 
 from bundling_pde.analysis.diagnostics import classify_regime, min_distance
-from bundling_pde.io.run import make_pde
+from bundling_pde.model.factory import make_pde
 from bundling_pde.model.operators import clamped_free_operators
 from bundling_pde.model.scene import Scene
 from bundling_pde.numerics.newton import newton_steady_state

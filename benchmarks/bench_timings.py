@@ -22,11 +22,12 @@ import numpy as np
 from budget import best_of
 
 from bundling_pde.io.playback import play
-from bundling_pde.io.run import make_pde, solve_scene
-from bundling_pde.io.sweeps import critical_bundling_number
+from bundling_pde.model.factory import make_pde
 from bundling_pde.model.scene import Scene
 from bundling_pde.numerics.linsolve import ShiftedFactorizer
 from bundling_pde.numerics.newton import newton_steady_state
+from bundling_pde.solve.scene import solve_scene
+from bundling_pde.study.sweeps import critical_bundling_number
 
 
 def factorizations():

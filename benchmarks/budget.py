@@ -1,6 +1,7 @@
 """Wall-time helpers shared by the scripts in benchmarks/: a budget, and best-of timing.
 
-:func:`limit` wraps a PDE's numpy rate (``eq.rate_array``, which our solver and the
+:func:`limit` wraps a PDE's numpy rate (``eq.rate_array``, which our solver with
+``compiled_rate=False`` and the
 SciPy routes call) so that it raises :class:`OutOfBudget` once the budget is spent,
 recording the largest time reached. :class:`OutOfBudget` derives from
 ``BaseException`` so that solvers which treat any ``Exception`` in the rate as NaN

@@ -25,7 +25,8 @@ from pathlib import Path
 import numpy as np
 from budget import OutOfBudget, limit
 
-from bundling_pde.io.run import make_pde, summarize
+from bundling_pde.io.run import summarize
+from bundling_pde.model.factory import make_pde
 from bundling_pde.model.full import BundlingPDE
 from bundling_pde.model.guards import IllPosedError
 from bundling_pde.model.scene import Repulsion, Scene
@@ -81,6 +82,8 @@ def run_case(scene: Scene, n: int, solver: str, options: dict, budget: float) ->
         opts.setdefault("atol", 1e-6)
     rate, start = eq.rate_array, time.perf_counter()
     spent = limit(eq, budget)
+    if solver == "rosenbrock":  # call the budgeted eq.rate_array, not the kernel
+        opts.setdefault("compiled_rate", False)
     try:
         res = eq.solve(
             state, T_END, dt=dt, solver=solver, backend="numpy", tracker=None, **opts

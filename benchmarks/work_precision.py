@@ -29,7 +29,7 @@ import numpy as np
 from budget import OutOfBudget, limit
 
 import bundling_pde  # noqa: F401  (registers "rosenbrock" and "cvode")
-from bundling_pde.io.run import make_pde
+from bundling_pde.model.factory import make_pde
 from bundling_pde.model.operators import clamped_free_operators
 from bundling_pde.model.scene import Scene
 from bundling_pde.numerics.newton import newton_steady_state
@@ -133,6 +133,8 @@ def run_cell(problem: str, solver: str, options: dict, n: int, budget: float):
     state = eq.get_initial_state(n)
     opts = dict(options)
     spent = limit(eq, budget)
+    if solver == "rosenbrock":  # call the budgeted eq.rate_array, not the kernel
+        opts.setdefault("compiled_rate", False)
     dt = opts.pop("dt_h4", None)
     if dt:  # fixed steps: a whole number of them, as py-pde rounds the count
         dt = t_end / math.ceil(t_end * n**4 / dt)

@@ -8,7 +8,6 @@ stokeslet hydrodynamic interactions and governed by the Bundling number Bu.
 from __future__ import annotations
 
 from . import _compat
-from .io.run import solve_scene, steady_state
 from .io.trackers import BendingEnergyTracker, DistanceTracker, SteadyStateTracker
 from .model.base import FilamentPDE
 from .model.factory import make_pde
@@ -18,6 +17,7 @@ from .model.scene import Repulsion, Scene
 from .numerics import cvode as _cvode  # noqa: F401  (registers solver="cvode")
 from .numerics import rosenbrock as _solver  # noqa: F401  (registers solver="rosenbrock")
 from .numerics.newton import newton_steady_state
+from .solve.scene import solve_scene, steady_state
 
 _compat.install()
 

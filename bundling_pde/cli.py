@@ -239,7 +239,7 @@ class _Stopped:
 
 
 def _cmd_run(args, monitor) -> tuple[dict, _Stopped | None]:
-    from .io.run import solve_scene
+    from .solve.scene import solve_scene
 
     scene = _load_scene(args)
     run = solve_scene(
@@ -262,7 +262,7 @@ def _cmd_run(args, monitor) -> tuple[dict, _Stopped | None]:
 
 
 def _cmd_steady(args, monitor) -> tuple[dict, _Stopped | None]:
-    from .io.run import steady_state
+    from .solve.scene import steady_state
 
     scene = _load_scene(args)
     run = steady_state(
@@ -282,7 +282,7 @@ def _cmd_steady(args, monitor) -> tuple[dict, _Stopped | None]:
 
 def _cmd_continue(args, monitor) -> tuple[dict, None]:
     from .analysis.continuation import continue_branch
-    from .io.run import check_grid_points
+    from .solve.scene import check_grid_points
 
     scene = _load_scene(args, set_bu=False)
     bu_max = float(args.bu_max)

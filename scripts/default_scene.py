@@ -16,9 +16,9 @@ import matplotlib.pyplot as plt
 import numpy as np
 
 from bundling_pde.io.plotting import plot_bending_energy, plot_shapes_3d, save_figure
-from bundling_pde.io.run import steady_state
 from bundling_pde.io.storage import load_run
 from bundling_pde.model.scene import Scene
+from bundling_pde.solve.scene import steady_state
 
 OUT = Path(__file__).parents[1] / "output"
 QUICK = {"grid_points": 32}  # test resolution (tests/test_scripts.py)

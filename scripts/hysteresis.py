@@ -19,8 +19,8 @@ import numpy as np
 
 from bundling_pde.analysis.continuation import continue_branch
 from bundling_pde.io.plotting import save_figure
-from bundling_pde.io.sweeps import default_bu_values, hysteresis
 from bundling_pde.model.scene import Scene
+from bundling_pde.study.sweeps import default_bu_values, hysteresis
 
 OUT = Path(__file__).parents[1] / "output"
 QUICK = {

@@ -36,9 +36,10 @@ from bundling_pde.io.plotting import (
     shape_limit,
     validity_note,
 )
-from bundling_pde.io.run import make_pde, solve_scene
 from bundling_pde.io.trackers import WindingTracker
+from bundling_pde.model.factory import make_pde
 from bundling_pde.model.scene import Scene
+from bundling_pde.solve.scene import solve_scene
 
 OUT = Path(__file__).parents[1] / "output"
 ASYMMETRIC = Scene([[0, -1 / 6], [0, 5 / 6], [0, 1 / 6]], 30.0, eps_h=0.3)

@@ -15,8 +15,8 @@ from pathlib import Path
 import matplotlib.pyplot as plt
 
 from bundling_pde.io.plotting import plot_shapes_3d, save_figure
-from bundling_pde.io.run import steady_state
 from bundling_pde.model.scene import Scene
+from bundling_pde.solve.scene import steady_state
 
 OUT = Path(__file__).parents[1] / "output"
 BU = (2.0, 30.0, 60.0)

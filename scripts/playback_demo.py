@@ -16,8 +16,8 @@ import sys
 from pathlib import Path
 
 from bundling_pde.io.playback import play
-from bundling_pde.io.run import solve_scene
 from bundling_pde.model.scene import Scene
+from bundling_pde.solve.scene import solve_scene
 
 OUT = Path(__file__).parents[1] / "output"
 QUICK = {"grid_points": 64, "t_end": 0.5, "max_frames": 8}

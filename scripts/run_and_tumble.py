@@ -18,10 +18,10 @@ import matplotlib.pyplot as plt
 import numpy as np
 
 from bundling_pde.io.plotting import plot_bending_energy, save_figure
-from bundling_pde.io.run import solve_scene
 from bundling_pde.io.trackers import WindingTracker
 from bundling_pde.model.protocols import ProtocolPDE, RotationProtocol
 from bundling_pde.model.scene import Scene
+from bundling_pde.solve.scene import solve_scene
 
 OUT = Path(__file__).parents[1] / "output"
 QUICK = {

@@ -28,8 +28,9 @@ from bundling_pde.io.plotting import (
     shape_limit,
     validity_note,
 )
-from bundling_pde.io.run import make_pde, solve_scene
+from bundling_pde.model.factory import make_pde
 from bundling_pde.model.scene import Scene
+from bundling_pde.solve.scene import solve_scene
 
 OUT = Path(__file__).parents[1] / "output"
 DYNAMICS = (2.0, 30.0, 60.0)

@@ -41,8 +41,9 @@ from pde.trackers.base import FinishedSimulation
 
 from bundling_pde.analysis.diagnostics import pair_distances
 from bundling_pde.io.plotting import COLORS, save_figure
-from bundling_pde.io.run import make_pde, solve_scene
+from bundling_pde.model.factory import make_pde
 from bundling_pde.model.scene import Repulsion, Scene
+from bundling_pde.solve.scene import solve_scene
 
 sys.path.insert(0, str(Path(__file__).parent))
 from unbundling import CASES, SEPARATED  # noqa: E402

@@ -6,8 +6,8 @@ import numpy as np
 import pytest
 
 import bundling_pde  # noqa: F401  (registers "rosenbrock" and "cvode")
-from bundling_pde.io.run import make_pde
 from bundling_pde.model import guards
+from bundling_pde.model.factory import make_pde
 from bundling_pde.model.scene import Scene
 from bundling_pde.numerics.cvode import CVODESolver, point_major
 

@@ -23,10 +23,10 @@ import numpy as np
 import pytest
 
 from bundling_pde import cli
-from bundling_pde.io.run import MAX_GRID_POINTS, solve_scene, steady_state
 from bundling_pde.io.storage import load_run
 from bundling_pde.model.operators import clamped_free_operators
 from bundling_pde.model.scene import Scene
+from bundling_pde.solve.scene import MAX_GRID_POINTS, solve_scene, steady_state
 
 ROOT = Path(__file__).parents[1]
 SCENE = ROOT / "scenes" / "two_filaments.toml"
@@ -363,7 +363,7 @@ def test_huge_grid_refused_at_once(scene, capsys):
 
 def test_memory_estimated_before_allocating(tmp_path, capsys, monkeypatch):
     """A 50-filament scene on 2048 points needs GiB: refused when it cannot fit."""
-    import bundling_pde.io.run as run_module
+    import bundling_pde.solve.scene as run_module
 
     monkeypatch.setattr(run_module, "available_memory", lambda: 2**30)
     lines = ["[[filament]]\nbase = [%r, 0.0]\nbu = 1\n" % (0.5 * k) for k in range(50)]

@@ -6,11 +6,11 @@ import numpy as np
 import pytest
 
 from bundling_pde.cli import main
-from bundling_pde.io.run import solve_scene
 from bundling_pde.model import guards
 from bundling_pde.model.full import BundlingPDE
 from bundling_pde.model.ring import RingPDE
 from bundling_pde.model.scene import Repulsion, Scene
+from bundling_pde.solve.scene import solve_scene
 
 RADIUS = 0.01  # eps_a / eps_h for the paper's values
 

@@ -15,9 +15,9 @@ import pytest
 
 from bundling_pde.cli import main
 from bundling_pde.io import html_view
-from bundling_pde.io.run import solve_scene
 from bundling_pde.io.storage import load_run
 from bundling_pde.model.scene import Scene
+from bundling_pde.solve.scene import solve_scene
 
 
 @pytest.fixture(scope="module")

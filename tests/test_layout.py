@@ -14,6 +14,8 @@ BELOW = {
     "model": {"numerics"},
     "analysis": {"numerics", "model"},
     "io": {"numerics", "model", "analysis"},
+    "solve": {"numerics", "model", "analysis", "io"},
+    "study": {"numerics", "model", "analysis", "io", "solve"},
 }
 
 

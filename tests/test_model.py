@@ -5,11 +5,12 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from bundling_pde.io.run import make_pde, solve_scene
+from bundling_pde.model.factory import make_pde
 from bundling_pde.model.full import BundlingPDE
 from bundling_pde.model.operators import clamped_free_operators
 from bundling_pde.model.ring import RingPDE, beta_n
 from bundling_pde.model.scene import Repulsion, Scene
+from bundling_pde.solve.scene import solve_scene
 
 ASYMMETRIC = Scene([[0, -0.5], [0.1, 0.5], [0.6, 0.1]], [30, 20, -10])
 

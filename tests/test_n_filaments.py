@@ -6,10 +6,11 @@ import numpy as np
 import pytest
 
 from bundling_pde.analysis.diagnostics import pair_distances, winding_angle
-from bundling_pde.io.run import make_pde, solve_scene
 from bundling_pde.io.trackers import WindingTracker
+from bundling_pde.model.factory import make_pde
 from bundling_pde.model.protocols import ProtocolPDE, RotationProtocol
 from bundling_pde.model.scene import Scene
+from bundling_pde.solve.scene import solve_scene
 
 
 def test_protocol_is_piecewise_constant_and_validated():

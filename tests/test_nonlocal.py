@@ -8,7 +8,7 @@ from conftest import slope
 from scipy.integrate import quad
 
 from bundling_pde import Scene
-from bundling_pde.io.run import make_pde
+from bundling_pde.model.factory import make_pde
 from bundling_pde.model.full import BundlingPDE
 from bundling_pde.model.nonlocal_model import NonlocalPDE, pair_flow
 from bundling_pde.model.operators import clamped_free_operators

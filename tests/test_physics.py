@@ -7,9 +7,11 @@ import pytest
 from conftest import slope
 
 from bundling_pde.analysis.asymptotics import small_bu_x1, small_bu_y2
-from bundling_pde.io.run import make_pde, steady_state, summarize
+from bundling_pde.io.run import summarize
+from bundling_pde.model.factory import make_pde
 from bundling_pde.model.scene import Scene
 from bundling_pde.numerics.newton import SteadyStateNotFound, newton_steady_state
+from bundling_pde.solve.scene import steady_state
 
 
 def newton(bu, n, **kwargs):

@@ -12,9 +12,9 @@ import pytest
 
 from bundling_pde.cli import main
 from bundling_pde.io import playback
-from bundling_pde.io.run import solve_scene
 from bundling_pde.io.storage import load_run
 from bundling_pde.model.scene import Scene
+from bundling_pde.solve.scene import solve_scene
 
 SCENE = Path(__file__).parents[1] / "scenes" / "two_filaments.toml"
 PNG = b"\x89PNG\r\n\x1a\n"

@@ -10,7 +10,7 @@ from scipy import sparse
 from scipy.linalg import expm
 
 import bundling_pde.numerics.rosenbrock  # noqa: F401  (registers "rosenbrock")
-from bundling_pde.io.run import make_pde
+from bundling_pde.model.factory import make_pde
 from bundling_pde.model.operators import clamped_free_operators
 from bundling_pde.model.scene import Scene
 from bundling_pde.numerics.linsolve import ShiftedFactorizer

@@ -6,8 +6,8 @@ import numpy as np
 import pytest
 
 from bundling_pde.analysis.continuation import continue_branch
-from bundling_pde.io.sweeps import critical_bundling_number, hysteresis, run_sweeps
 from bundling_pde.model.scene import Scene
+from bundling_pde.study.sweeps import critical_bundling_number, hysteresis, run_sweeps
 
 
 def test_hysteresis_loop_of_the_crossing_transition():

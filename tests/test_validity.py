@@ -6,8 +6,8 @@ import numpy as np
 import pytest
 
 from bundling_pde.analysis.diagnostics import SLOPE_LIMIT, validity
-from bundling_pde.io.run import steady_state
 from bundling_pde.model.scene import Scene
+from bundling_pde.solve.scene import steady_state
 
 S = (np.arange(64) + 0.5) / 64
 

@@ -11,10 +11,10 @@ import pytest
 import pyvista as pv  # a test dependency (pip install .[test])
 
 from bundling_pde.cli import main
-from bundling_pde.io.run import solve_scene
 from bundling_pde.io.storage import load_run
 from bundling_pde.io.vtk_export import filament_polydata, write_vtk
 from bundling_pde.model.scene import Scene
+from bundling_pde.solve.scene import solve_scene
 
 
 @pytest.fixture(scope="module")

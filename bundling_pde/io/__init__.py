@@ -1,1 +1,1 @@
-"""Runs and what they leave: solving a scene, sweeps, py-pde trackers, HDF5 storage, playback and pictures."""
+"""Runs and what they leave: the summary of a state, py-pde trackers, HDF5 storage, playback and pictures."""

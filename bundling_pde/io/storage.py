@@ -320,7 +320,7 @@ def run_storage(path: str | Path, scene: Scene, *, reduced: bool) -> FileStorage
     """A plain py-pde FileStorage at `path` that records `scene` alongside the states.
 
     Writes in place (no temporary file, no lock); :class:`RunWriter` is the safe way
-    and what :func:`~bundling_pde.io.run.solve_scene` uses.
+    and what :func:`~bundling_pde.solve.scene.solve_scene` uses.
 
     Args:
         path: the HDF5 file to write (truncated on first write)

@@ -309,7 +309,7 @@ class NonlocalPDE(BundlingPDE):
 
     def make_evolution_rate(self, state, backend) -> Callable:
         """Not offered: the pair integrals are compiled kernels called from numpy, so
-        use the numpy backend (the default of :func:`~bundling_pde.io.run.solve_scene`).
+        use the numpy backend (the default of :func:`~bundling_pde.solve.scene.solve_scene`).
 
         Raises:
             NotImplementedError: always

@@ -30,7 +30,6 @@ Registered with py-pde as ``solver="cvode"``.
 
 from __future__ import annotations
 
-import math
 import warnings
 
 import numpy as np
@@ -39,6 +38,7 @@ from pde.tools.math import OnlineStatistics
 from scipy import sparse
 
 from .rosenbrock import RosenbrockSolver, SolverInstability
+from .validate import positive
 
 LINEAR_SOLVERS = ("auto", "band", "sparse")
 """tuple: the choices of ``CVODESolver(linear_solver=...)``"""
@@ -90,9 +90,7 @@ class CVODESolver(SolverBase):
                 kernel when it offers one
         """
         super().__init__(pde, backend=backend)
-        for name, value in (("rtol", rtol), ("atol", atol)):
-            if not (math.isfinite(value) and value > 0):
-                raise ValueError(f"{name} must be a positive number, got {value}")
+        rtol, atol = positive("rtol", rtol), positive("atol", atol)
         if max_order not in range(1, 6):
             raise ValueError(f"max_order must be 1, ..., 5, got {max_order!r}")
         if linear_solver not in LINEAR_SOLVERS:

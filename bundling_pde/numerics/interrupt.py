@@ -1,18 +1,24 @@
 """Ending a run cleanly at its next step: signals, a wall-time budget, progress.
 
-A :class:`StepMonitor` is asked after every step attempt of the Rosenbrock solver
-(``solver="rosenbrock"``, option ``step_monitor``) and at every tracker interval of
-any other py-pde solver (:class:`StopTracker`). When a stop has been requested (by
-SIGINT or SIGTERM while :meth:`StepMonitor.catch_signals` is active, or because the
-wall-time budget `max_wall` is used up), the run ends at that step through py-pde's
+A :class:`StepMonitor` is asked after every step attempt of a solver that takes the
+option ``step_monitor`` (ours) and at every tracker interval of any solver
+(:class:`StopTracker`). When a stop has been requested (by SIGINT or SIGTERM while
+:meth:`StepMonitor.catch_signals` is active, or because the budget `max_wall` or
+`max_steps` is used up), the run ends at that step through py-pde's
 :class:`~pde.trackers.base.FinishedSimulation`: trackers and storage are finalised
 as after a normal end, and the run's ``stop_reason`` says why it ended.
+
+Outside a run (:meth:`StepMonitor.running` not active: reading a scene, writing a
+summary) a signal caught by :meth:`StepMonitor.catch_signals`, or the end of the
+wall-time budget, raises :class:`SignalReceived` at once, also inside a blocking
+read (e.g. of a FIFO with no writer).
 
 .. autosummary::
    :nosignatures:
 
    StepMonitor
    StopTracker
+   SignalReceived
 """
 
 from __future__ import annotations
@@ -26,6 +32,8 @@ from contextlib import contextmanager
 
 from pde.trackers.base import FinishedSimulation, TrackerBase
 
+from .validate import integer, positive
+
 _logger = logging.getLogger(__name__)
 
 SIGNAL_NAMES = {signal.SIGINT: "SIGINT", signal.SIGTERM: "SIGTERM"}
@@ -33,16 +41,29 @@ SIGNAL_NAMES = {signal.SIGINT: "SIGINT", signal.SIGTERM: "SIGTERM"}
 
 
 class RunStopped(FinishedSimulation):
-    """A run ended early on request (signal or wall-time budget), not by an error."""
+    """A run ended early on request (signal or budget), not by an error."""
+
+
+class SignalReceived(KeyboardInterrupt):
+    """A stop request outside a run (no step to end at): the process should exit.
+
+    Attributes:
+        reason (str): ``"SIGINT"``, ``"SIGTERM"`` or ``"max_wall"``
+    """
+
+    def __init__(self, reason: str):
+        super().__init__(reason)
+        self.reason = reason
 
 
 class StepMonitor:
     """Watch a run step by step: stop requests, wall-time budget and progress.
 
     Args:
-        max_wall (float or None): wall-clock budget in seconds from :meth:`start`
-            (called by :func:`~bundling_pde.io.run.solve_scene` as the solve begins);
-            the run ends cleanly at the first step attempt after it is used up
+        max_wall (float or None): wall-clock budget in seconds from the first
+            :meth:`start` (the command line calls it as the process starts); the run
+            ends cleanly at the first step attempt after it is used up
+        max_steps (int or None): budget of step attempts (reason ``"max_steps"``)
         progress (callable or None): ``progress(t, dt, steps)``, called at most
             every `progress_every` seconds of wall time (e.g. to move a progress bar)
         progress_every (float): wall-time interval of the `progress` calls
@@ -58,19 +79,14 @@ class StepMonitor:
         self,
         *,
         max_wall: float | None = None,
+        max_steps: int | None = None,
         progress: Callable[[float, float, int], None] | None = None,
         progress_every: float = 0.5,
     ):
-        if max_wall is not None and not (
-            isinstance(max_wall, int | float)
-            and not isinstance(max_wall, bool)
-            and math.isfinite(max_wall)
-            and max_wall > 0
-        ):
-            raise ValueError(
-                f"max_wall must be a positive number of seconds, got {max_wall!r}"
-            )
-        self.max_wall = max_wall
+        self.max_wall = positive("max_wall", max_wall, allow_none=True)
+        self.max_steps = (
+            None if max_steps is None else integer("max_steps", max_steps, minimum=1)
+        )
         self.progress = progress
         self.progress_every = progress_every
         self.reason: str | None = None
@@ -82,6 +98,7 @@ class StepMonitor:
         self._t_start = math.nan
         self._last_progress = -math.inf
         self._noticed = False
+        self._active = 0
 
     @property
     def wall_time(self) -> float:
@@ -89,8 +106,21 @@ class StepMonitor:
         return 0.0 if self._start is None else time.monotonic() - self._start
 
     def start(self, t: float = 0.0) -> None:
-        """Start the wall clock (the first step attempt does it otherwise)."""
-        self._start, self._t_start = time.monotonic(), float(t)
+        """Start the wall clock unless it runs already (the first step attempt
+        starts it otherwise); `t` is the model time the run starts at."""
+        if self._start is None:
+            self._start = time.monotonic()
+        self._t_start = float(t)
+
+    @contextmanager
+    def running(self) -> Iterator[None]:
+        """While active, a stop request ends the run at its next step; outside,
+        a signal raises :class:`SignalReceived` at once."""
+        self._active += 1
+        try:
+            yield
+        finally:
+            self._active -= 1
 
     def request_stop(self, reason: str) -> None:
         """Ask the run to end at its next step (safe to call from a signal handler)."""
@@ -110,6 +140,8 @@ class StepMonitor:
             self._notice_if_slow(wall, dt)
         if self.max_wall is not None and wall >= self.max_wall:
             self.request_stop("max_wall")
+        if self.max_steps is not None and self.steps >= self.max_steps:
+            self.request_stop("max_steps")
         if (
             self.progress is not None
             and now - self._last_progress >= self.progress_every
@@ -138,9 +170,26 @@ class StepMonitor:
                 pace,
             )
 
-    def check(self, t: float, dt: float = math.nan) -> None:
-        """Raise :class:`RunStopped` if a stop is due (see :meth:`__call__`)."""
-        reason = self(t, dt)
+    def poll(self, t: float) -> str | None:
+        """The stop reason at time `t` (wall-time budget included), without counting
+        a step; moves the progress as :meth:`__call__` does."""
+        now = time.monotonic()
+        if self._start is None:
+            self._start, self._t_start = now, float(t)
+        self.t = float(t)
+        if self.max_wall is not None and now - self._start >= self.max_wall:
+            self.request_stop("max_wall")
+        if (
+            self.progress is not None
+            and now - self._last_progress >= self.progress_every
+        ):
+            self._last_progress = now
+            self.progress(self.t, math.nan, self.steps)
+        return self.reason
+
+    def check(self, t: float) -> None:
+        """Raise :class:`RunStopped` if a stop is due (see :meth:`poll`)."""
+        reason = self.poll(t)
         if reason is not None:
             raise RunStopped(f"stopped at t={t:.6g} ({reason})")
 
@@ -148,28 +197,40 @@ class StepMonitor:
     def catch_signals(self, signals=(signal.SIGINT, signal.SIGTERM)) -> Iterator[None]:
         """While active, SIGINT and SIGTERM request a stop instead of killing.
 
-        A second signal of the same kind while the run is stopping restores the
-        default behaviour (a second Ctrl-C ends the process at once).
+        Inside :meth:`running` the run ends at its next step; outside it the
+        handler raises :class:`SignalReceived`. With `max_wall` set, a timer
+        (SIGALRM) does the same when the budget, counted from :meth:`start`, is
+        used up. A second signal of the same kind while the run is stopping
+        restores the default behaviour (a second Ctrl-C ends the process at once).
         """
         previous = {}
 
         def handler(signum, frame):
-            name = SIGNAL_NAMES.get(signum, f"signal {signum}")
-            if self.reason == name:  # asked twice: give up waiting
+            name = SIGNAL_NAMES.get(signum, "max_wall")
+            if self._active and self.reason == name and signum != signal.SIGALRM:
                 signal.signal(signum, previous.get(signum, signal.SIG_DFL))
-                signal.raise_signal(signum)
+                signal.raise_signal(signum)  # asked twice: give up waiting
                 return
             _logger.info("%s received: ending the run at its next step", name)
             self.request_stop(name)
+            if not self._active:
+                raise SignalReceived(name)
 
+        timed = self.max_wall is not None and hasattr(signal, "setitimer")
         try:
-            for sig in signals:
+            for sig in (*signals, *([signal.SIGALRM] if timed else [])):
                 previous[sig] = signal.signal(sig, handler)
         except ValueError:  # not in the main thread: signals stay as they are
-            pass
+            timed = False
+        if timed:
+            self.start()
+            left = max(self.max_wall - self.wall_time, 1e-3)
+            signal.setitimer(signal.ITIMER_REAL, left)
         try:
             yield
         finally:
+            if timed:
+                signal.setitimer(signal.ITIMER_REAL, 0)
             for sig, old in previous.items():
                 signal.signal(sig, old)
 
@@ -177,7 +238,8 @@ class StepMonitor:
 class StopTracker(TrackerBase):
     """py-pde tracker that ends a run once its :class:`StepMonitor` asks to stop.
 
-    For solvers without a per-step hook; checks at every tracker interval only.
+    Watches every solver at each tracker interval; a solver without a per-step
+    hook is watched by it alone.
     """
 
     name = "bundling_stop"

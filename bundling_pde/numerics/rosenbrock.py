@@ -54,6 +54,7 @@ from scipy import sparse
 
 from .interrupt import RunStopped
 from .linsolve import ShiftedFactorizer
+from .validate import positive
 
 ROS34PW2_COEFFICIENTS = {
     "gamma": 4.3586652150845900e-01,
@@ -184,6 +185,8 @@ class RosenbrockSolver(SolverBase):
     """
 
     name = "rosenbrock"
+    accepts_step_monitor = True
+    """bool: the solver takes the option ``step_monitor`` (see :func:`~bundling_pde.solve.core.solve`)"""
 
     def __init__(
         self,
@@ -226,10 +229,9 @@ class RosenbrockSolver(SolverBase):
                 see :class:`~bundling_pde.numerics.interrupt.StepMonitor`)
         """
         super().__init__(pde, backend=backend)
-        for name, value in (("rtol", rtol), ("atol", atol)):
-            if not (math.isfinite(value) and value > 0):
-                raise ValueError(f"{name} must be a positive number, got {value}")
-        if not 0 < dt_min < dt_max:
+        rtol, atol = positive("rtol", rtol), positive("atol", atol)
+        dt_min = positive("dt_min", dt_min)
+        if not dt_min < dt_max:
             raise ValueError(f"need 0 < dt_min < dt_max, got {dt_min}, {dt_max}")
         if not callable(getattr(pde, "jacobian", None)):
             raise TypeError(
@@ -281,8 +283,7 @@ class RosenbrockSolver(SolverBase):
         """The right-hand side on raw arrays of the state's shape."""
         pde = self.pde
         if self.backend.name == "numpy":
-            # an instance attribute rate_array (e.g. a wall-time budget) takes over
-            if self.compiled_rate and "rate_array" not in vars(pde):
+            if self.compiled_rate:
                 try:
                     rate = pde.make_evolution_rate(state, "numba")
                 except (NotImplementedError, AttributeError, TypeError):

@@ -47,7 +47,7 @@ from ..analysis.diagnostics import classify_regime, min_distance
 from ..model.factory import DEFAULT_GRID_POINTS, make_pde
 from ..model.scene import Scene
 from ..numerics.rosenbrock import SolverInstability
-from .run import steady_state
+from ..solve.scene import steady_state
 
 _logger = logging.getLogger(__name__)
 

@@ -1,0 +1,284 @@
+r"""From a scene to a solved run: :func:`solve_scene` and :func:`steady_state`.
+
+Both are a few lines on top of :func:`~bundling_pde.solve.core.solve`: the PDE from
+:func:`~bundling_pde.model.factory.make_pde`, the straight start on a checked grid,
+the energy and distance trackers, and a :class:`~bundling_pde.io.storage.RunWriter`
+when the trajectory is to be stored.
+
+.. autosummary::
+   :nosignatures:
+
+   Run
+   solve_scene
+   steady_state
+   check_grid_points
+   estimate_memory
+"""
+
+from __future__ import annotations
+
+import math
+import os
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from ..io.run import summarize
+from ..io.storage import RunWriter
+from ..io.trackers import BendingEnergyTracker, DistanceTracker, SteadyStateTracker
+from ..model.factory import DEFAULT_GRID_POINTS, make_grid, make_pde
+from ..model.scene import Scene
+from ..numerics.validate import flag, integer, positive
+from .core import solve
+
+MAX_GRID_POINTS = 2048
+r"""int: largest number of grid points. The round-off floor of the computed bending
+rate is about :math:`16\,\epsilon_{\rm mach} n^4 |\mathbf r|`: 0.06 for a unit
+displacement at n = 2048 (steady-state tolerances are raised to four times it,
+0.25), and at :math:`n = (16 \epsilon_{\rm mach})^{-1/4} = 4096` it equals the rate
+itself; finer grids give round-off, not accuracy"""
+MIN_GRID_POINTS = 8
+"""int: smallest number of grid points (two four-point end closures)"""
+STEADY_MAX_STEPS = 20_000
+"""int: default budget of step attempts of :func:`steady_state`; a search that has
+not met its tolerance then ends with ``steady.reached`` False"""
+
+
+def check_grid_points(grid_points) -> int:
+    """Return `grid_points` as an int; TypeError / ValueError naming the range.
+
+    Args:
+        grid_points: an integer in [MIN_GRID_POINTS, MAX_GRID_POINTS]
+    """
+    grid_points = integer("grid_points", grid_points)
+    if not MIN_GRID_POINTS <= grid_points <= MAX_GRID_POINTS:
+        raise ValueError(
+            f"grid_points must lie in [{MIN_GRID_POINTS}, {MAX_GRID_POINTS}], got "
+            f"{grid_points} (the round-off of the fourth difference, 16 eps n^4, is "
+            f"{16 * 2.0**-52 * MAX_GRID_POINTS**4:.2g} at n = {MAX_GRID_POINTS} and "
+            "grows as n^4, swamping the bending rate)"
+        )
+    return grid_points
+
+
+def estimate_memory(scene: Scene, grid_points: int, *, reduced: bool) -> int:
+    """Bytes a solve of `scene` on `grid_points` needs, estimated from its unknowns.
+
+    Per unknown: the sparse Jacobian (about 6 entries per filament it couples to,
+    held in up to four copies of 16 bytes per entry while it is assembled and
+    converted), the banded LU (about 21 rows of 8 bytes per coupled filament, the
+    bandwidth being about 14 per filament) and some 20 work vectors; plus a
+    quarter and 64 MiB of margin (measured peaks: README, "Faults").
+    """
+    coupled = 1 if reduced else scene.num_filaments
+    unknowns = 2 * grid_points * (1 if reduced else scene.num_filaments)
+    per_unknown = 64 * 6 * coupled + 2 * 8 * 21 * coupled + 160
+    return int(1.25 * unknowns * per_unknown) + 64 * 2**20  # margin, fixed costs
+
+
+def available_memory() -> int | None:
+    """Bytes of memory available to a new allocation (MemAvailable), if known."""
+    try:
+        with open("/proc/meminfo") as f:
+            for line in f:
+                if line.startswith("MemAvailable:"):
+                    return int(line.split()[1]) * 1024
+    except (OSError, ValueError, IndexError):
+        pass
+    try:
+        return os.sysconf("SC_AVPHYS_PAGES") * os.sysconf("SC_PAGE_SIZE")
+    except (ValueError, OSError, AttributeError):
+        return None
+
+
+def check_memory(scene: Scene, grid_points: int, *, reduced: bool) -> None:
+    """Raise MemoryError (before allocating) when a solve will not fit in memory."""
+    need = estimate_memory(scene, grid_points, reduced=reduced)
+    have = available_memory()
+    if have is not None and need > have:
+        raise MemoryError(
+            f"grid_points = {grid_points} with {scene.num_filaments} filament(s) needs "
+            f"about {need / 2**30:.3g} GiB, but {have / 2**30:.3g} GiB are available"
+        )
+
+
+@dataclass
+class Run:
+    """Result of :func:`solve_scene`.
+
+    Attributes:
+        scene: the scene
+        eq: the PDE solved
+        state: final state (of the PDE solved; `positions` has every filament)
+        t: final time (the time reached, also when the run was stopped early)
+        energy (:class:`BendingEnergyTracker`): bending energy over time
+        distance (:class:`DistanceTracker`): minimum distance over time
+        steady (:class:`SteadyStateTracker` or None): steady-state detection
+        info (dict): py-pde's diagnostics
+        stop_reason (str or None): why the run ended early (``"SIGINT"``,
+            ``"SIGTERM"``, ``"max_wall"``, ``"max_steps"``); `None` at its end
+        storage_path (Path or None): the run file written
+    """
+
+    scene: Scene
+    eq: Any
+    state: Any
+    t: float
+    energy: BendingEnergyTracker
+    distance: DistanceTracker
+    steady: SteadyStateTracker | None
+    info: dict = field(default_factory=dict)
+    stop_reason: str | None = None
+    storage_path: Path | None = None
+
+    @property
+    def interrupted(self) -> bool:
+        """bool: whether the run was ended early on request (signal, budget)"""
+        return self.stop_reason is not None
+
+    @property
+    def positions(self) -> np.ndarray:
+        """:class:`numpy.ndarray`: final positions of every filament, (N, 2, n)"""
+        return self.eq.filament_positions(self.state)
+
+    def summary(self) -> dict[str, Any]:
+        """The JSON summary of the final state (see
+        :func:`~bundling_pde.io.run.summarize`), with ``t``, ``min_distance_run``
+        (smallest distance at any tracked time; `None` for one filament),
+        ``interrupted`` and ``stop_reason``."""
+        out = summarize(self.eq, self.state)
+        out["t"] = self.t
+        run_min = min(
+            self.distance.minimum,
+            math.inf if out["min_distance"] is None else out["min_distance"],
+        )
+        out["min_distance_run"] = run_min if math.isfinite(run_min) else None
+        out["interrupted"] = self.interrupted
+        out["stop_reason"] = self.stop_reason
+        return out
+
+
+def solve_scene(
+    scene: Scene,
+    t_end: float,
+    *,
+    grid_points: int = DEFAULT_GRID_POINTS,
+    state=None,
+    reduce: bool | None = None,
+    interval: float = 0.05,
+    steady_tol: float | None = None,
+    storage_path=None,
+    overwrite: bool = True,
+    protect=(),
+    **options,
+) -> Run:
+    """Solve `scene` from the straight start (or `state`) until `t_end`.
+
+    A run ended early on request (signal, `max_wall`, `max_steps`; see
+    :func:`~bundling_pde.solve.core.solve`) returns normally with
+    ``run.stop_reason`` set, ``run.t`` the time reached, and its run file holds the
+    states reached (status ``"interrupted"``).
+
+    Args:
+        scene (:class:`~bundling_pde.model.scene.Scene`): the scene
+        t_end (float): final time (units of the bending time T_b)
+        grid_points (int): in [MIN_GRID_POINTS, MAX_GRID_POINTS]
+        state: initial state (default: straight filaments)
+        reduce (bool or None): see :func:`~bundling_pde.model.factory.make_pde`
+        interval (float): simulation-time interval of the trackers and storage
+        steady_tol (float or None): stop once max |dr/dt| falls below this
+        storage_path: write the trajectory to this HDF5 file (safely, see
+            :class:`~bundling_pde.io.storage.RunWriter`)
+        overwrite (bool): replace an existing `storage_path` (else FileExistsError)
+        protect: files `storage_path` must never replace (e.g. the scene file)
+        **options: of :func:`~bundling_pde.solve.core.solve` (``solver``,
+            ``backend``, ``trackers``, ``monitor``, ``max_wall``, ``max_steps``,
+            ``progress``) and of the solver (``rtol``, ``atol``, ``dt``, ...)
+
+    Raises:
+        TypeError, ValueError: a parameter out of its range (named)
+        MemoryError: the run would not fit in memory (checked before allocating)
+    """
+    if not isinstance(scene, Scene):
+        raise TypeError(f"scene must be a Scene, got {type(scene).__name__}")
+    positive("t_end", t_end)
+    positive("interval", interval)
+    steady_tol = positive("steady_tol", steady_tol, allow_none=True)
+    overwrite = flag("overwrite", overwrite)
+    eq = make_pde(scene, reduce=reduce)
+    if state is None:
+        grid_points = check_grid_points(grid_points)
+        check_memory(scene, grid_points, reduced=eq.reduced)
+        state = eq.get_initial_state(make_grid(grid_points))
+    energy, distance = BendingEnergyTracker(eq, interval), DistanceTracker(eq, interval)
+    trackers = [energy, distance]
+    steady = None
+    if steady_tol is not None:
+        steady = SteadyStateTracker(eq, interval, tol=steady_tol)
+        trackers.append(steady)
+    trackers += options.pop("trackers", None) or []
+    writer = None
+    if storage_path is not None:
+        writer = RunWriter(
+            storage_path,
+            scene,
+            reduced=eq.reduced,
+            overwrite=overwrite,
+            protect=protect,
+        )
+    sol = solve(
+        eq,
+        state,
+        t_end,
+        interval=interval,
+        trackers=trackers,
+        storage=writer,
+        **options,
+    )
+    path = Path(storage_path) if writer is not None and writer.status else None
+    return Run(
+        scene,
+        eq,
+        sol.state,
+        sol.t,
+        energy,
+        distance,
+        steady,
+        sol.info,
+        sol.stop_reason,
+        path,
+    )
+
+
+def steady_state(
+    scene: Scene,
+    *,
+    grid_points: int = DEFAULT_GRID_POINTS,
+    t_max: float = 50.0,
+    tol: float = 1e-5,
+    max_steps: int | None = STEADY_MAX_STEPS,
+    **kwargs,
+) -> Run:
+    """The steady state reached by time stepping from the straight start.
+
+    The search is bounded by model time (`t_max`) and step attempts (`max_steps`);
+    when either is used up first, ``run.steady.reached`` is False and
+    ``run.steady.residual`` is the residual reached.
+
+    Args:
+        scene (:class:`~bundling_pde.model.scene.Scene`): the scene
+        grid_points (int): number of points along the arclength
+        t_max (float): give up after this model time
+        tol (float): residual max |dr/dt| of a steady state
+        max_steps (int or None): give up after this many step attempts (ignored
+            when a `monitor` with its own budgets is passed)
+        **kwargs: passed to :func:`solve_scene`
+    """
+    positive("t_max", t_max)
+    positive("tol", tol)
+    kwargs.setdefault("interval", 0.25)
+    if "monitor" not in kwargs and max_steps is not None:
+        kwargs["max_steps"] = max_steps
+    return solve_scene(scene, t_max, grid_points=grid_points, steady_tol=tol, **kwargs)
