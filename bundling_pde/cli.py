@@ -10,9 +10,15 @@ without a traceback. Exit statuses:
 1     the run failed (e.g. the solver became unstable); ``--out`` is left as it was
 2     bad input: scene file, option, run file, output path, memory
 3     ``--max-wall`` used up: the summary and ``--out`` hold the state reached
+4     ``steady``: no steady state within the budget (``--max-steps``, ``--t-max``);
+      the summary holds the state and the residual reached
 130   SIGINT (Ctrl-C): stopped at the next step, summary and ``--out`` kept
+      (``continue``: the branch and folds so far); before the run: at once
 143   SIGTERM: as SIGINT
 ====  ==========================================================================
+
+SIGINT, SIGTERM and ``--max-wall`` are watched from the start of the process, also
+while a scene file is read (e.g. from a FIFO).
 
 Examples::
 
@@ -35,6 +41,8 @@ EXIT_USAGE = 2
 """int: exit status for a bad scene file, option or file"""
 EXIT_MAX_WALL = 3
 """int: exit status of a run ended by ``--max-wall`` (its partial result is kept)"""
+EXIT_NO_STEADY = 4
+"""int: exit status of ``steady`` when its budget ends before a steady state"""
 EXIT_SIGNAL = {"SIGINT": 130, "SIGTERM": 143}
 """dict: exit status of a run ended by a signal (128 + the signal number)"""
 
@@ -156,6 +164,12 @@ def build_parser() -> argparse.ArgumentParser:
         default=1e-5,
         help="residual max |dr/dt| of a steady state (default 1e-5)",
     )
+    p_steady.add_argument(
+        "--max-steps",
+        type=_positive_int("--max-steps", 1),
+        default=None,
+        help="give up after this many steps (default 20000; exit status 4)",
+    )
     stepping(p_steady)
     p_cont = sub.add_parser(
         "continue",
@@ -221,12 +235,17 @@ def _load_scene(args, *, set_bu: bool = True):
 
 
 class _Stopped:
-    """How a run ended early: the reason, the time reached and the file kept."""
+    """How a command ended early: the reason, where and what was kept."""
 
-    def __init__(self, run, out):
-        self.reason = run.stop_reason
-        self.t = run.t
-        self.out = out if run.storage_path is not None else None
+    def __init__(self, reason: str, where: str, kept: str | None = None):
+        self.reason = reason
+        self.where = where
+        self.kept = kept
+
+    @classmethod
+    def of_run(cls, run, out) -> _Stopped:
+        kept = f"the run so far is in {out}" if run.storage_path is not None else None
+        return cls(run.stop_reason, f"t = {run.t:.6g}", kept)
 
     @property
     def status(self) -> int:
@@ -234,8 +253,29 @@ class _Stopped:
 
     def message(self) -> str:
         why = "--max-wall used up" if self.reason == "max_wall" else self.reason
-        kept = f"; the run so far is in {self.out}" if self.out else ""
-        return f"bundling-pde: stopped ({why}) at t = {self.t:.6g}{kept}"
+        kept = f"; {self.kept}" if self.kept else ""
+        return f"bundling-pde: stopped ({why}) at {self.where}{kept}"
+
+
+class _NotSteady:
+    """``steady`` used up its budget without reaching a steady state."""
+
+    status = EXIT_NO_STEADY
+
+    def __init__(self, run, residual: float, max_steps: int):
+        self.text = (
+            f"bundling-pde: no steady state: residual max|dr/dt| = {residual:.3g} > "
+            f"tol {run.steady.tol:.3g} at t = {run.t:.6g} ("
+            + (
+                f"--max-steps {max_steps} used up"
+                if run.stop_reason == "max_steps"
+                else "--t-max reached"
+            )
+            + ")"
+        )
+
+    def message(self) -> str:
+        return self.text
 
 
 def _cmd_run(args, monitor) -> tuple[dict, _Stopped | None]:
@@ -258,13 +298,15 @@ def _cmd_run(args, monitor) -> tuple[dict, _Stopped | None]:
     out = run.summary()
     if args.out:
         out["out"] = str(args.out)
-    return out, _Stopped(run, args.out) if run.interrupted else None
+    return out, _Stopped.of_run(run, args.out) if run.interrupted else None
 
 
-def _cmd_steady(args, monitor) -> tuple[dict, _Stopped | None]:
-    from .solve.scene import steady_state
+def _cmd_steady(args, monitor) -> tuple[dict, _Stopped | _NotSteady | None]:
+    from .solve.scene import STEADY_MAX_STEPS, steady_state
 
     scene = _load_scene(args)
+    max_steps = args.max_steps or STEADY_MAX_STEPS
+    monitor.max_steps = max_steps
     run = steady_state(
         scene,
         grid_points=args.grid_points,
@@ -277,10 +319,15 @@ def _cmd_steady(args, monitor) -> tuple[dict, _Stopped | None]:
     )
     out = run.summary()
     out["steady"] = bool(run.steady.reached)
-    return out, _Stopped(run, None) if run.interrupted else None
+    if run.steady.reached:
+        return out, None
+    if run.stop_reason in (None, "max_steps"):
+        out["verdict"] = "no steady state"
+        return out, _NotSteady(run, out["residual"], max_steps)
+    return out, _Stopped.of_run(run, None)
 
 
-def _cmd_continue(args, monitor) -> tuple[dict, None]:
+def _cmd_continue(args, monitor) -> tuple[dict, _Stopped | None]:
     from .analysis.continuation import continue_branch
     from .solve.scene import check_grid_points
 
@@ -292,16 +339,27 @@ def _cmd_continue(args, monitor) -> tuple[dict, None]:
             f"--to ({bu_max:g}) must exceed the start --bu ({bu_start:g})"
         )
     grid_points = check_grid_points(args.grid_points)
-    branch = continue_branch(
-        scene, bu_start=bu_start, bu_max=bu_max, grid_points=grid_points
-    )
+    with monitor.running():  # a signal ends the branch at its next step
+        branch = continue_branch(
+            scene,
+            bu_start=bu_start,
+            bu_max=bu_max,
+            grid_points=grid_points,
+            stop=lambda: monitor.reason,
+        )
+    stopped = None
+    if monitor.reason is not None:
+        where = f"Bu = {branch.bu[-1]:.6g}" if branch.bu else "the first point"
+        what = f"{len(branch.bu)} point(s), {len(branch.folds)} fold(s) printed"
+        stopped = _Stopped(monitor.reason, where, what)
     return {
         "folds": [f.to_dict() for f in branch.folds],
         "branch": branch.table(),
         "stop_reason": branch.stop_reason,
+        "interrupted": stopped is not None,
         "bu_start": bu_start,
         "grid_points": grid_points,
-    }, None
+    }, stopped
 
 
 def _cmd_show(args, monitor) -> tuple[dict, None]:
@@ -385,19 +443,27 @@ def main(argv: Sequence[str] | None = None) -> int:
     """Entry point of ``bundling-pde``; returns the exit status."""
     from .numerics.interrupt import StepMonitor
 
+    monitor = StepMonitor()
+    monitor.start()  # --max-wall counts from here
+    with monitor.catch_signals():  # before any file is read
+        try:
+            return _main(argv, monitor)
+        except KeyboardInterrupt as err:  # SignalReceived, or a second Ctrl-C
+            reason = getattr(err, "reason", "SIGINT")
+            if reason == "max_wall":
+                return _fail(
+                    "stopped (--max-wall used up) before a step", EXIT_MAX_WALL
+                )
+            return _fail(f"interrupted ({reason})", EXIT_SIGNAL[reason])
+
+
+def _main(argv, monitor) -> int:
     _log_notes_to_stderr()
     parser = build_parser()
-    stopped = None
-    monitor = StepMonitor()
     try:
         args = parser.parse_args(argv)
-        command = COMMANDS[args.command]
-        if args.command in ("run", "steady"):  # these stop cleanly at a step
-            monitor.max_wall = args.max_wall
-            with monitor.catch_signals():
-                result, stopped = command(args, monitor)
-        else:
-            result, stopped = command(args, monitor)
+        monitor.set_max_wall(getattr(args, "max_wall", None))
+        result, stopped = COMMANDS[args.command](args, monitor)
         text = json.dumps(strict_json(result), allow_nan=False)
     except _UsageError as err:
         return _fail(f"error: {err}", EXIT_USAGE)
@@ -407,8 +473,6 @@ def main(argv: Sequence[str] | None = None) -> int:
         return _fail(f"error: out of memory: {err}", EXIT_USAGE)
     except OSError as err:  # file-system errors (and h5py's) are input errors
         return _fail(f"error: {_os_error(err)}", EXIT_USAGE)
-    except KeyboardInterrupt:  # before or after the run, outside its step loop
-        return _fail("interrupted (SIGINT)", EXIT_SIGNAL["SIGINT"])
     except RuntimeError as err:  # e.g. SolverInstability: the run went unstable
         return _fail(f"run failed: {err}", EXIT_FAILED)
     sys.stdout.write(text + "\n")

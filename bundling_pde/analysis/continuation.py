@@ -55,6 +55,7 @@ from __future__ import annotations
 
 import logging
 import math
+from collections.abc import Callable
 from dataclasses import dataclass, field, replace
 from typing import Any
 
@@ -430,6 +431,7 @@ def continue_branch(
     bu_min: float | None = None,
     state: np.ndarray | None = None,
     settings: ContinuationSettings | None = None,
+    stop: Callable[[], str | None] | None = None,
     **options,
 ) -> Branch:
     """Continue steady states from `bu_start` until the parameter leaves
@@ -445,6 +447,8 @@ def continue_branch(
         bu_min (float or None): stop below this (default `bu_start / 2`)
         state: flattened starting guess (default straight)
         settings (:class:`ContinuationSettings`): step control and stopping rules
+        stop (callable or None): asked before every step; a reason it returns
+            (e.g. ``"SIGTERM"``) ends the branch there, as its ``stop_reason``
         **options: ``filament``, ``grid_points``, ``reduce`` of
             :class:`BundlingFamily`, or fields of :class:`ContinuationSettings`
             (e.g. ``max_folds=1``) overriding `settings`
@@ -462,13 +466,16 @@ def continue_branch(
     if bu_min is None:
         bu_min = bu_start / 2 if bu_start > 0 else bu_start - 1.0
     fam = BundlingFamily(scene, **family_options)
-    return _Continuation(fam, settings, (bu_min, bu_max)).run(bu_start, state)
+    return _Continuation(fam, settings, (bu_min, bu_max), stop).run(bu_start, state)
 
 
 class _Continuation:
     """The predictor-corrector loop of :func:`continue_branch`, step by step."""
 
-    def __init__(self, fam: BundlingFamily, settings: ContinuationSettings, bounds):
+    def __init__(
+        self, fam: BundlingFamily, settings: ContinuationSettings, bounds, stop
+    ):
+        self.stop = stop
         self.fam = fam
         self.settings = settings
         self.bu_min, self.bu_max = bounds
@@ -495,6 +502,9 @@ class _Continuation:
         self.record(z)
         ds = cfg.step
         for _ in range(cfg.max_steps):
+            if self.stop is not None and (reason := self.stop()):
+                self.branch.stop_reason = reason
+                return self.branch
             step = self.step(z, t, ds)
             if step is None:  # no acceptable point: halve the step
                 ds /= 2

@@ -55,10 +55,14 @@ def make_pde(scene: Scene, *, reduce: bool | None = None, protocol=None) -> Fila
         from .nonlocal_model import NonlocalPDE
 
         return NonlocalPDE(scene)
-    if reduce is None:
-        reduce = scene.ring_symmetry() >= 2 and (
-            protocol is None or not _unequal(protocol)
+    ring = scene.ring_symmetry() >= 2  # decided here, once (RingPDE trusts it)
+    if reduce and not ring:
+        raise ValueError(
+            "reduce=True needs a symmetric ring: N >= 2 identical filaments evenly on "
+            "the circle of diameter 1 about the origin (see Scene.ring)"
         )
+    if reduce is None:
+        reduce = ring and (protocol is None or not _unequal(protocol))
     if reduce:
         return RingPDE(scene, protocol=protocol)
     return BundlingPDE(scene, protocol=protocol)

@@ -115,6 +115,11 @@ KERNEL_MODES = {"off": 0, "local": 1, "straight": 2, "nonlocal": 3}
 """dict: forms of each kernel: ``local`` (the paper's PDE), ``straight`` (the
 finite-length straight-line integrals, O(N n)), ``nonlocal`` (the full integral)"""
 
+MIN_HALF_PANEL = 1e-13
+"""float: narrowest half-width of the central quadrature panel, about 450 units of
+round-off of s in [0, 1]; the panels then number at most about 2 log2(max_panel/n /
+1e-13) + 2 n/max_panel, within the kernel's arrays"""
+
 MODEL_KERNELS = {
     "local": ("local", "local"),
     "nonlocal": ("nonlocal", "nonlocal"),
@@ -576,7 +581,10 @@ def _pair_kernel(
             continue
         # ---- panels graded toward s: central |D| <= a/2, then length = distance
         npan = 0
-        c0 = min(0.5 * a, 0.5 * max_len)
+        # at least MIN_HALF_PANEL: a narrower panel would not move s + c0 off s in
+        # double precision, and the panels would never grow (an endless loop
+        # writing past lo/hi when two points coincide, a -> 0)
+        c0 = max(min(0.5 * a, 0.5 * max_len), MIN_HALF_PANEL)
         lo[npan] = max(0.0, s - c0)
         hi[npan] = min(1.0, s + c0)
         npan += 1

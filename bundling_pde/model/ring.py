@@ -73,8 +73,9 @@ class RingPDE(FilamentPDE):
     centre) and :math:`K = 1` without bending coupling.
 
     Args:
-        scene (:class:`~bundling_pde.model.scene.Scene`): a ring scene
-            (:meth:`~bundling_pde.model.scene.Scene.ring_symmetry` must be N >= 2)
+        scene (:class:`~bundling_pde.model.scene.Scene`): a ring scene, taken as
+            given (:func:`~bundling_pde.model.factory.make_pde` decides that
+            :meth:`~bundling_pde.model.scene.Scene.ring_symmetry` is N >= 2)
         protocol (optional): Bundling numbers over time (see
             :class:`~bundling_pde.model.base.FilamentPDE`); every filament must keep the
             same value, or the ring is no longer symmetric
@@ -84,12 +85,7 @@ class RingPDE(FilamentPDE):
 
     def __init__(self, scene: Scene, *, protocol=None):
         super().__init__(scene, protocol=protocol)
-        num = scene.ring_symmetry()
-        if num < 2:
-            raise ValueError(
-                "RingPDE needs N >= 2 identical filaments evenly on the circle of "
-                "diameter 1 about the origin (see Scene.ring)"
-            )
+        num = scene.num_filaments  # a ring: make_pde decided (Scene.ring_symmetry)
         if np.ptp(self._bu_values, axis=1).max() > 0:
             raise ValueError("protocol: a ring needs the same Bu on every filament")
         self.num_filaments = num

@@ -48,7 +48,7 @@ equation or the paper's N-filament number ``bu_n`` = (N - 1) ``bu`` (Eq.
 
 from __future__ import annotations
 
-import math
+import os
 import tomllib
 from dataclasses import dataclass, field, replace
 from pathlib import Path
@@ -56,10 +56,23 @@ from typing import Any
 
 import numpy as np
 
+from ..numerics.validate import flag, is_real, real
+
 DEFAULT_EPS_A = 1e-3
 """float: filament radius over length used throughout the paper"""
 DEFAULT_EPS_H = 0.1
 """float: base spacing over length used throughout the paper"""
+MIN_EPS_A = 1e-12
+r"""float: smallest :math:`\epsilon_a`. Two filaments touch at :math:`\epsilon_h d =
+\epsilon_a` (where :math:`1 - \ln(\epsilon_h d)/\ln\epsilon_a` vanishes), so the
+smallest length :math:`a = \epsilon_h d` the model meets is :math:`\epsilon_a`. The
+nonlocal line integrals (also behind the local model's error estimate) resolve
+:math:`|s - s'| \sim a` around a target :math:`s \in [0, 1]`, which needs :math:`a`
+far above the round-off of :math:`s`, :math:`2^{-52} \approx 2.2 \times 10^{-16}`:
+:math:`\epsilon_a = 10^{-12}` is 4500 units of it. The logarithms themselves hold
+down to 1e-300; the range is set by the quadrature."""
+MAX_SCENE_BYTES = 2**20
+"""int: largest scene file read (1 MiB; a scene of a thousand filaments is ~50 kB)"""
 HYDRODYNAMICS_MODELS = ("local", "nonlocal", "rotlet", "stokeslet", "straight")
 """tuple: values of ``[hydrodynamics] model`` (see :mod:`bundling_pde.model.nonlocal_model`)"""
 
@@ -97,8 +110,8 @@ class Repulsion:
     strength: float = 3000.0
 
     def __post_init__(self):
-        _check_finite("repulsion.q", self.q)
-        _check_finite("repulsion.strength", self.strength)
+        object.__setattr__(self, "q", real("repulsion.q", self.q))
+        object.__setattr__(self, "strength", real("repulsion.strength", self.strength))
         if self.q < 1:
             raise ValueError(f"repulsion.q must be >= 1, got {self.q}")
         if self.strength < 0:
@@ -171,15 +184,10 @@ class Scene:
             )
         if not np.all(np.isfinite(bu)):
             raise ValueError("bundling_number must be finite numbers")
-        _check_finite("eps_a", self.eps_a)
-        _check_finite("eps_h", self.eps_h)
-        if not 0 < self.eps_h < 1:
-            raise ValueError(f"eps_h must lie in (0, 1), got {self.eps_h}")
-        if not 0 < self.eps_a < self.eps_h:
-            raise ValueError(
-                f"eps_a must lie in (0, eps_h) = (0, {self.eps_h}), got {self.eps_a}"
-            )
-        radius = self.eps_a / self.eps_h  # filament radius in units of h0
+        eps_a, eps_h = _slenderness(self.eps_a, self.eps_h)
+        object.__setattr__(self, "eps_a", eps_a)
+        object.__setattr__(self, "eps_h", eps_h)
+        radius = eps_a / eps_h  # filament radius in units of h0
         for i in range(n_fil):
             for j in range(i):
                 dist = float(np.hypot(*(bases[i] - bases[j])))
@@ -203,10 +211,7 @@ class Scene:
             raise TypeError(
                 f"repulsion must be a Repulsion or None, got {self.repulsion!r}"
             )
-        if not isinstance(self.bending_coupling, bool | np.bool_):
-            raise TypeError(
-                f"bending_coupling must be True or False, got {self.bending_coupling!r}"
-            )
+        flag("bending_coupling", self.bending_coupling)
         bases.setflags(write=False)
         bu.setflags(write=False)
         object.__setattr__(self, "bases", bases)
@@ -265,7 +270,7 @@ class Scene:
             ring_number (bool): whether `bundling_number` is :math:`\mathrm{Bu}_N`
             **kwargs: further :class:`Scene` arguments
         """
-        if not _is_real(num_filaments):
+        if not is_real(num_filaments):
             raise TypeError(
                 f"num_filaments must be an integer >= 2, got {num_filaments!r}"
             )
@@ -273,15 +278,10 @@ class Scene:
             raise ValueError(
                 f"num_filaments must be an integer >= 2, got {num_filaments}"
             )
-        if not isinstance(ring_number, bool | np.bool_):
-            raise TypeError(f"ring_number must be True or False, got {ring_number!r}")
-        if not _is_real(bundling_number):
-            raise TypeError(
-                f"bundling_number must be a number, got {bundling_number!r}"
-            )
+        flag("ring_number", ring_number)
+        bundling_number = real("bundling_number", bundling_number)
         n = int(num_filaments)
-        theta = 2 * np.pi * np.arange(n) / n
-        bases = np.c_[np.sin(theta) / 2, -np.cos(theta) / 2]
+        bases = ring_bases(n)
         bu = bundling_number / (n - 1) if ring_number else bundling_number
         return cls(bases, bu, **kwargs)
 
@@ -305,17 +305,29 @@ class Scene:
 
     @classmethod
     def from_file(cls, path: str | Path) -> Scene:
-        """Read a TOML scene file (see module docstring for the format)."""
+        """Read a TOML scene file (see module docstring for the format).
+
+        At most :data:`MAX_SCENE_BYTES` are read (a larger file is refused before
+        it is read); a UTF-8 byte-order mark is allowed.
+        """
         path = Path(path)
         try:
-            text = path.read_text(encoding="utf-8")
+            with open(path, "rb") as f:
+                size = os.fstat(f.fileno()).st_size
+                if size > MAX_SCENE_BYTES:  # a regular file: refused unread
+                    raise ValueError(_too_large(path))
+                raw = f.read(MAX_SCENE_BYTES + 1)
+        except OSError as err:
+            raise ValueError(
+                f"scene file {path}: cannot be read ({err.strerror or err})"
+            ) from None
+        if len(raw) > MAX_SCENE_BYTES:  # a pipe or device that keeps going
+            raise ValueError(_too_large(path))
+        try:
+            text = raw.decode("utf-8-sig")
         except UnicodeDecodeError as err:
             raise ValueError(
                 f"scene file {path}: not UTF-8 text (byte {err.start}: {err.reason})"
-            ) from None
-        except OSError as err:
-            raise ValueError(
-                f"scene file {path}: cannot be read ({err.strerror})"
             ) from None
         try:
             data = tomllib.loads(text)
@@ -383,10 +395,37 @@ class Scene:
             1, np.abs(self.bundling_number).max()
         ):
             return 0
-        expected = Scene.ring(n, 1.0, eps_a=self.eps_a, eps_h=self.eps_h).bases
-        if np.allclose(self.bases, expected, atol=tol, rtol=0):
+        if np.allclose(self.bases, ring_bases(n), atol=tol, rtol=0):
             return n
         return 0
+
+
+def ring_bases(num: int) -> np.ndarray:
+    r"""Bases of `num` filaments evenly on a circle of diameter 1, (num, 2): filament
+    n at :math:`(\sin((n-1)\theta)/2, -\cos((n-1)\theta)/2)`, :math:`\theta = 2\pi/N`."""
+    theta = 2 * np.pi * np.arange(num) / num
+    return np.c_[np.sin(theta) / 2, -np.cos(theta) / 2]
+
+
+def _slenderness(eps_a, eps_h) -> tuple[float, float]:
+    """eps_a and eps_h as floats in MIN_EPS_A <= eps_a < eps_h < 1 (else named)."""
+    eps_a, eps_h = real("eps_a", eps_a), real("eps_h", eps_h)
+    if not 0 < eps_h < 1:
+        raise ValueError(f"eps_h must lie in (0, 1), got {eps_h}")
+    if not MIN_EPS_A <= eps_a < eps_h:
+        raise ValueError(
+            f"eps_a must lie in [{MIN_EPS_A:g}, eps_h) = [{MIN_EPS_A:g}, {eps_h:g}), "
+            f"got {eps_a:g} (the nonlocal quadrature resolves lengths down to eps_a; "
+            "below 1e-12 they sink into the round-off of the arclength)"
+        )
+    return eps_a, eps_h
+
+
+def _too_large(path: Path) -> str:
+    return (
+        f"scene file {path}: larger than the limit of {MAX_SCENE_BYTES} bytes "
+        f"({MAX_SCENE_BYTES // 2**20} MiB); a scene is a few tables"
+    )
 
 
 SCENE_KEYS = ("eps_a", "eps_h", "filament", "ring", "repulsion", "hydrodynamics")
@@ -409,7 +448,7 @@ def _filaments_from_dict(data: dict) -> tuple[np.ndarray, np.ndarray]:
     if "ring" in data:
         if "filament" in data:
             raise ValueError("ring: give either [ring] or [[filament]] tables")
-        return _ring_from_dict(data["ring"])
+        return _ring_from_dict(data["ring"], _slenderness_from_dict(data))
     filaments = data.get("filament")
     if not isinstance(filaments, list) or not filaments:
         raise ValueError("filament: a scene needs at least one [[filament]] table")
@@ -495,7 +534,7 @@ def _hydrodynamics_from_dict(hyd) -> dict[str, Any]:
     return out
 
 
-def _ring_from_dict(ring) -> tuple[np.ndarray, np.ndarray]:
+def _ring_from_dict(ring, slenderness: dict) -> tuple[np.ndarray, np.ndarray]:
     """Bases and per-filament Bu of a ``[ring]`` table."""
     if not isinstance(ring, dict) or set(ring) - {"num_filaments", "bu", "bu_n"}:
         raise ValueError("ring: a table with num_filaments and one of bu, bu_n")
@@ -507,7 +546,7 @@ def _ring_from_dict(ring) -> tuple[np.ndarray, np.ndarray]:
     key = "bu" if "bu" in ring else "bu_n"
     if not _is_number(ring[key]):
         raise ValueError(f"ring.{key} must be a number, got {ring[key]!r}")
-    scene = Scene.ring(num, float(ring[key]), ring_number=key == "bu_n")
+    scene = Scene.ring(num, float(ring[key]), ring_number=key == "bu_n", **slenderness)
     return scene.bases, scene.bundling_number
 
 
@@ -515,26 +554,12 @@ def _is_number(value) -> bool:
     return isinstance(value, int | float) and not isinstance(value, bool)
 
 
-def _is_real(value) -> bool:
-    """A real number of Python or numpy (not a bool, not a string)."""
-    return isinstance(value, int | float | np.integer | np.floating) and not isinstance(
-        value, bool | np.bool_
-    )
-
-
 def _real_array(name: str, value) -> np.ndarray:
     """`value` as a float array; TypeError unless it holds real numbers only."""
     arr = np.asarray(value)
     if arr.dtype.kind == "O":
-        if not all(_is_real(v) for v in arr.ravel()):
+        if not all(is_real(v) for v in arr.ravel()):
             raise TypeError(f"{name} must be numbers, got {value!r}")
     elif arr.dtype.kind not in "iuf":
         raise TypeError(f"{name} must be numbers, got {value!r}")
     return np.array(arr, dtype=float)
-
-
-def _check_finite(name: str, value) -> None:
-    if not _is_real(value):
-        raise TypeError(f"{name} must be a number, got {value!r}")
-    if not math.isfinite(value):
-        raise ValueError(f"{name} must be finite, got {value}")

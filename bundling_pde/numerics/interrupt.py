@@ -37,7 +37,8 @@ from .validate import integer, positive
 _logger = logging.getLogger(__name__)
 
 SIGNAL_NAMES = {signal.SIGINT: "SIGINT", signal.SIGTERM: "SIGTERM"}
-"""dict: the signals that end a run cleanly, by number"""
+"""dict: the signals that end a run cleanly, by number (SIGALRM: the wall-time
+budget, ``"max_wall"``)"""
 
 
 class RunStopped(FinishedSimulation):
@@ -99,10 +100,11 @@ class StepMonitor:
         self._last_progress = -math.inf
         self._noticed = False
         self._active = 0
+        self._timer = False
 
     @property
     def wall_time(self) -> float:
-        """float: seconds since the first step (0 before it)"""
+        """float: seconds since :meth:`start` or the first step (0 before)"""
         return 0.0 if self._start is None else time.monotonic() - self._start
 
     def start(self, t: float = 0.0) -> None:
@@ -198,41 +200,53 @@ class StepMonitor:
         """While active, SIGINT and SIGTERM request a stop instead of killing.
 
         Inside :meth:`running` the run ends at its next step; outside it the
-        handler raises :class:`SignalReceived`. With `max_wall` set, a timer
-        (SIGALRM) does the same when the budget, counted from :meth:`start`, is
-        used up. A second signal of the same kind while the run is stopping
-        restores the default behaviour (a second Ctrl-C ends the process at once).
+        handler raises :class:`SignalReceived`. A wall-time budget (`max_wall`, or
+        one set later by :meth:`set_max_wall`) is also enforced by a timer
+        (SIGALRM), counted from :meth:`start`, so that it ends a blocking read as
+        well. A second signal of the same kind while the run is stopping restores
+        the default behaviour (a second Ctrl-C ends the process at once).
         """
         previous = {}
 
         def handler(signum, frame):
             name = SIGNAL_NAMES.get(signum, "max_wall")
-            if self._active and self.reason == name and signum != signal.SIGALRM:
-                signal.signal(signum, previous.get(signum, signal.SIG_DFL))
-                signal.raise_signal(signum)  # asked twice: give up waiting
-                return
+            if self._active and self.reason == name and signum in previous:
+                if signum != getattr(signal, "SIGALRM", None):
+                    signal.signal(signum, previous[signum])
+                    signal.raise_signal(signum)  # asked twice: give up waiting
+                    return
             _logger.info("%s received: ending the run at its next step", name)
             self.request_stop(name)
             if not self._active:
                 raise SignalReceived(name)
 
-        timed = self.max_wall is not None and hasattr(signal, "setitimer")
+        timer = (
+            getattr(signal, "SIGALRM", None) if hasattr(signal, "setitimer") else None
+        )
         try:
-            for sig in (*signals, *([signal.SIGALRM] if timed else [])):
+            for sig in (*signals, *([timer] if timer is not None else [])):
                 previous[sig] = signal.signal(sig, handler)
         except ValueError:  # not in the main thread: signals stay as they are
-            timed = False
-        if timed:
-            self.start()
-            left = max(self.max_wall - self.wall_time, 1e-3)
-            signal.setitimer(signal.ITIMER_REAL, left)
+            timer = None
+        self._timer = timer is not None
+        self.set_max_wall(self.max_wall)
         try:
             yield
         finally:
-            if timed:
+            if self._timer:
                 signal.setitimer(signal.ITIMER_REAL, 0)
+            self._timer = False
             for sig, old in previous.items():
                 signal.signal(sig, old)
+
+    def set_max_wall(self, max_wall: float | None) -> None:
+        """Set the wall-time budget (seconds from :meth:`start`); inside
+        :meth:`catch_signals` its timer is armed at once."""
+        self.max_wall = positive("max_wall", max_wall, allow_none=True)
+        if self._timer and self.max_wall is not None:
+            self.start()
+            left = max(self.max_wall - self.wall_time, 1e-3)
+            signal.setitimer(signal.ITIMER_REAL, left)
 
 
 class StopTracker(TrackerBase):
