@@ -74,15 +74,18 @@ def _positive_int(name: str, minimum: int):
 
 
 def _finite(name: str, *, positive: bool = False):
+    from .numerics import validate
+
+    check = validate.positive if positive else validate.real
+
     def parse(text: str) -> float:
         try:
-            value = float(text)
-        except ValueError:
-            value = math.nan
-        if not math.isfinite(value) or (positive and value <= 0):
-            kind = "a positive number" if positive else "a finite number"
-            raise argparse.ArgumentTypeError(f"{name} must be {kind}, got {text!r}")
-        return value
+            return check(name, float(text))
+        except ValueError:  # not a number, or out of range: the same rule
+            kind = "a positive finite number" if positive else "a finite number"
+            raise argparse.ArgumentTypeError(
+                f"{name} must be {kind}, got {text!r}"
+            ) from None
 
     return parse
 

@@ -67,6 +67,7 @@ from ..model.factory import DEFAULT_GRID_POINTS, make_pde
 from ..model.full import BundlingPDE, make_grid
 from ..model.scene import Scene
 from ..numerics.newton import SteadyStateNotFound, newton_solve, residual_target
+from ..numerics.validate import positive, real
 from .diagnostics import describe_state, validity
 
 _logger = logging.getLogger(__name__)
@@ -414,8 +415,8 @@ class ContinuationSettings:
     full_spectrum: bool = False
 
     def __post_init__(self):
-        if not math.isfinite(self.step):
-            raise ValueError(f"step must be finite, got {self.step}")
+        for name in ("step", "step_min", "step_max"):
+            positive(name, getattr(self, name))
         if not 0 < self.step_min <= self.step <= self.step_max:
             raise ValueError("steps must satisfy 0 < step_min <= step <= step_max")
 
@@ -456,9 +457,7 @@ def continue_branch(
     Returns:
         :class:`Branch`
     """
-    for name, value in (("bu_start", bu_start), ("bu_max", bu_max)):
-        if not math.isfinite(value):
-            raise ValueError(f"{name} must be finite, got {value}")
+    bu_start, bu_max = real("bu_start", bu_start), real("bu_max", bu_max)
     if bu_max <= bu_start:
         raise ValueError(f"bu_max must exceed bu_start = {bu_start}, got {bu_max}")
     family_options = {k: options.pop(k) for k in _FAMILY_OPTIONS if k in options}

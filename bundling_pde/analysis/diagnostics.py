@@ -47,6 +47,7 @@ import numpy as np
 
 from ..model.interactions import pair_indices
 from ..model.operators import clamped_free_operators
+from ..numerics.validate import positive
 
 REGIMES = ("bent", "crossing", "bundled")
 """tuple: the regimes in the order of increasing Bu"""
@@ -178,8 +179,7 @@ def validity(
         raise ValueError(
             f"need 0 < eps_a < eps_h < 1, got eps_a={eps_a}, eps_h={eps_h}"
         )
-    if not (np.isfinite(slope_limit) and slope_limit > 0):
-        raise ValueError(f"slope_limit must be a positive number, got {slope_limit}")
+    positive("slope_limit", slope_limit)
     n = positions.shape[-1]
     deriv = np.gradient(positions, 1 / n, axis=-1, edge_order=2)
     slope = float(eps_h * np.hypot(deriv[:, 0], deriv[:, 1]).max())

@@ -23,6 +23,7 @@ from pde.trackers.base import FinishedSimulation, TrackerBase
 from ..analysis.diagnostics import min_distance, winding_angle
 from ..model.interactions import pair_indices
 from ..numerics.newton import residual_target
+from ..numerics.validate import positive
 
 
 class BendingEnergyTracker(DataTracker):
@@ -164,8 +165,7 @@ class SteadyStateTracker(TrackerBase):
             tol (float): residual below which the state counts as steady
         """
         super().__init__(interrupts=interrupts)
-        if not tol > 0:
-            raise ValueError(f"tol must be positive, got {tol}")
+        tol = positive("tol", tol)
         self.eq = eq
         self.tol = tol
         self.residual = np.inf

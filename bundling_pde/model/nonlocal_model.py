@@ -107,6 +107,7 @@ import numba as nb
 import numpy as np
 from scipy import sparse
 
+from ..numerics.validate import positive
 from .full import BundlingPDE
 from .operators import clamped_free_operators
 from .scene import Scene
@@ -223,8 +224,7 @@ class NonlocalPDE(BundlingPDE):
             stokeslet = "off"
         if int(order) != order or not 2 <= order <= 32:
             raise ValueError(f"order must be an integer in [2, 32], got {order}")
-        if not (math.isfinite(max_panel) and max_panel > 0):
-            raise ValueError(f"max_panel must be a positive number, got {max_panel}")
+        positive("max_panel", max_panel)
         self.rotlet = rotlet
         self.stokeslet = stokeslet
         self.order = int(order)

@@ -159,12 +159,16 @@ class StepMonitor:
         if not math.isfinite(left) or left <= 0:
             return
         eta = math.inf if done <= 0 else wall * left / done
+        if self.max_steps is not None:  # a step budget ends it sooner
+            eta = min(eta, wall * (self.max_steps - self.steps) / self.steps)
+        if self.max_wall is not None:
+            eta = min(eta, self.max_wall - wall)
         if eta > max(60.0, 5 * wall):
             pace = "no progress" if eta == math.inf else f"about {_duration(eta)} more"
             _logger.warning(
                 "t = %.3g of %.3g after %.0f s (step %.2g): at this pace %s; SIGINT "
-                "or SIGTERM ends the run and keeps what it stored, --max-wall / "
-                "max_wall= sets a budget",
+                "or SIGTERM ends the run and keeps what it stored, a wall-time "
+                "budget (max_wall) bounds it",
                 self.t,
                 self.t_end,
                 wall,

@@ -39,7 +39,7 @@ from ..numerics.validate import positive
 
 _logger = logging.getLogger(__name__)
 
-MAX_RECORDS = 100_000
+MAX_RECORDS = 10_000
 """int: most tracker times (stored states) of one run"""
 
 BACKENDS = ("numpy", "numba", "auto")

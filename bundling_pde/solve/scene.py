@@ -31,7 +31,7 @@ from ..io.trackers import BendingEnergyTracker, DistanceTracker, SteadyStateTrac
 from ..model.factory import DEFAULT_GRID_POINTS, make_grid, make_pde
 from ..model.scene import Scene
 from ..numerics.validate import flag, integer, positive
-from .core import solve
+from .core import solve, tracker_interval
 
 MAX_GRID_POINTS = 2048
 r"""int: largest number of grid points. The round-off floor of the computed bending
@@ -203,8 +203,8 @@ def solve_scene(
     """
     if not isinstance(scene, Scene):
         raise TypeError(f"scene must be a Scene, got {type(scene).__name__}")
-    positive("t_end", t_end)
-    positive("interval", interval)
+    t_end = positive("t_end", t_end)
+    interval = tracker_interval(interval, 0.0, t_end)  # bounded: see solve
     steady_tol = positive("steady_tol", steady_tol, allow_none=True)
     overwrite = flag("overwrite", overwrite)
     eq = make_pde(scene, reduce=reduce)

@@ -47,6 +47,7 @@ from ..analysis.diagnostics import classify_regime, min_distance
 from ..model.factory import DEFAULT_GRID_POINTS, make_pde
 from ..model.scene import Scene
 from ..numerics.rosenbrock import SolverInstability
+from ..numerics.validate import positive
 from ..solve.scene import steady_state
 
 _logger = logging.getLogger(__name__)
@@ -192,8 +193,7 @@ def sweep(
     bu_values = np.asarray(bu_values, dtype=float)
     if bu_values.ndim != 1 or len(bu_values) == 0 or not np.all(np.isfinite(bu_values)):
         raise ValueError("bu_values must be a non-empty sequence of finite numbers")
-    if not t_max > 0:
-        raise ValueError(f"t_max must be positive, got {t_max}")
+    positive("t_max", t_max)
     start = time.perf_counter()
     energies, dists, regimes, steady, times, states = [], [], [], [], [], []
     current = None
@@ -361,8 +361,7 @@ def critical_bundling_number(
     """
     if not bu_low < bu_high:
         raise ValueError(f"bu_high must exceed bu_low = {bu_low}, got {bu_high}")
-    if not bu_tol > 0:
-        raise ValueError(f"bu_tol must be positive, got {bu_tol}")
+    positive("bu_tol", bu_tol)
     opts = dict(grid_points=grid_points, t_max=t_max, tol=tol, rtol=rtol)
     base = steady_state(scene.with_bundling_number(bu_low), **opts)
     regime0 = classify_regime(base.positions)
