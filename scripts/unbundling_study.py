@@ -128,7 +128,7 @@ def unbundle(scene: Scene, run, reversed_ids, grid_points: int, t_end: float) ->
         t_end,
         grid_points=grid_points,
         state=run.eq.expand(run.state),
-        eq=eq,
+        reduce=False,
         interval=0.01,
         steady_tol=1e-5,
         trackers=[CallbackTracker(measure, 0.001), _wall_stop(WALL_LIMIT)],

@@ -39,7 +39,7 @@ def winding_record(eq, scene, t_end, pairs, n=48, state=None):
         scene,
         t_end,
         grid_points=n,
-        eq=eq,
+        protocol=eq.protocol,  # the PDE make_pde builds: the class of eq
         state=state,
         interval=0.01,
         trackers=[tracker],

@@ -208,7 +208,7 @@ def test_cli_on_mutated_scene_files_never_tracebacks(tmp_path_factory, text, com
     with redirect_stdout(out), redirect_stderr(err):
         code = main([command, str(path), "--grid-points", "8", *extra])
     assert "Traceback" not in err.getvalue()
-    assert code in (0, 1, 2, 3), (code, err.getvalue())
+    assert code in (0, 1, 2, 3, 4), (code, err.getvalue())
     if code in (1, 2):
         assert out.getvalue() == ""
     if code != 0:

@@ -161,8 +161,6 @@ class StepMonitor:
         eta = math.inf if done <= 0 else wall * left / done
         if self.max_steps is not None:  # a step budget ends it sooner
             eta = min(eta, wall * (self.max_steps - self.steps) / self.steps)
-        if self.max_wall is not None:
-            eta = min(eta, self.max_wall - wall)
         if eta > max(60.0, 5 * wall):
             pace = "no progress" if eta == math.inf else f"about {_duration(eta)} more"
             _logger.warning(

@@ -111,10 +111,9 @@ def solve(
 ) -> Solution:
     """Solve `eq` from `state` at `t_start` to `t_end`, watched step by step.
 
-    The run ends early, cleanly at a step, when the monitor asks it to (a signal
-    inside :meth:`~bundling_pde.numerics.interrupt.StepMonitor.catch_signals`, the
-    budgets `max_wall` or `max_steps`); it then returns normally with
-    ``stop_reason`` set, and `storage` holds the states reached.
+    The run ends early, cleanly at a step, when the monitor asks it to (a signal, the
+    budgets `max_wall` or `max_steps`); it then returns with ``stop_reason`` set, and
+    `storage` holds the states reached.
 
     Args:
         eq: a py-pde PDE
@@ -125,40 +124,32 @@ def solve(
         backend (str): ``"numpy"``, ``"numba"`` or ``"auto"``
         interval (float): simulation-time interval of the trackers and storage
         trackers (list): py-pde trackers
-        storage: an object with ``tracker(interval)`` and ``finish(status, state, t,
-            **extra)`` used as a context manager (e.g.
-            :class:`~bundling_pde.io.storage.RunWriter`), or `None`
-        monitor (:class:`~bundling_pde.numerics.interrupt.StepMonitor` or None):
-            watches the steps; made from `max_wall` and `max_steps` if omitted
-        max_wall (float or None): wall-clock budget in seconds
-        max_steps (int or None): budget of step attempts
+        storage: a context manager with ``tracker(interval)`` and ``finish(status,
+            state, t, **extra)`` (a :class:`~bundling_pde.io.storage.RunWriter`)
+        monitor (:class:`~bundling_pde.numerics.interrupt.StepMonitor`): watches
+            the steps; made from `max_wall` and `max_steps` if omitted
+        max_wall, max_steps: budgets of wall-clock seconds and of step attempts
         progress (bool): show a progress bar
         **solver_kwargs: options of the solver (``rtol``, ``atol``, ``dt``, ...)
     """
-    t_end = positive("t_end", t_end)
-    if not t_end > t_start:
-        raise ValueError(f"t_end must exceed t_start = {t_start}, got {t_end}")
-    if backend not in BACKENDS:
-        raise ValueError(f"backend must be one of {list(BACKENDS)}, got {backend!r}")
-    if not isinstance(solver, str) or solver not in SolverBase._subclasses:
-        raise ValueError(
-            f"solver must be a registered py-pde solver name, got {solver!r}"
-        )
+    t_end = _check_choice(solver, backend, t_start, t_end)
     monitor = _make_monitor(monitor, max_wall, max_steps)
     interval = tracker_interval(interval, t_start, t_end)
     monitor.t_end = t_end
-    bar = _ProgressBar(t_start, t_end) if progress else None
-    if bar is not None:
-        monitor.progress = bar
+    if progress:
+        monitor.progress = _ProgressBar(t_start, t_end)
+    check_every = interval  # the solver's own hook watches every step
     if accepts_step_monitor(solver):
         solver_kwargs["step_monitor"] = monitor
-    tracker_list = [*(trackers or []), StopTracker(monitor, interval)]
+    else:
+        check_every = min(interval, 0.01 * (t_end - t_start))
+    tracker_list = [*(trackers or []), StopTracker(monitor, check_every)]
     with contextlib.ExitStack() as stack, monitor.running():
         if storage is not None:
             stack.enter_context(storage)
             tracker_list.append(storage.tracker(interval))
-        if bar is not None:
-            stack.callback(bar.close)
+        if progress:
+            stack.callback(monitor.progress.close)
         stack.enter_context(_quiet_stop(monitor))
         monitor.start(t_start)
         result, info = eq.solve(
@@ -171,17 +162,30 @@ def solve(
             ret_info=True,
             **solver_kwargs,
         )
-        t_final = float(info.get("controller", {}).get("t_final", t_end))
+        t_final = info.get("controller", {}).get("t_final", t_end)
         t_final = float(info.get("solver", {}).get("t_stopped", t_final))
-        reason = monitor.reason
         if storage is not None:
-            status = "complete" if reason is None else "interrupted"
+            status = "complete" if monitor.reason is None else "interrupted"
             storage.finish(
-                status, result, t_final, t_reached=t_final, stop_reason=reason
+                status, result, t_final, t_reached=t_final, stop_reason=monitor.reason
             )
-    if reason is not None:
-        _logger.info("run stopped at t = %g (%s)", t_final, reason)
-    return Solution(result, t_final, info, reason, interval)
+    if monitor.reason is not None:
+        _logger.info("run stopped at t = %g (%s)", t_final, monitor.reason)
+    return Solution(result, t_final, info, monitor.reason, interval)
+
+
+def _check_choice(solver, backend, t_start: float, t_end) -> float:
+    """`t_end` as a float after `t_start`; a known solver and backend (else named)."""
+    t_end = positive("t_end", t_end)
+    if not t_end > t_start:
+        raise ValueError(f"t_end must exceed t_start = {t_start}, got {t_end}")
+    if backend not in BACKENDS:
+        raise ValueError(f"backend must be one of {list(BACKENDS)}, got {backend!r}")
+    if not isinstance(solver, str) or solver not in SolverBase._subclasses:
+        raise ValueError(
+            f"solver must be a registered py-pde solver name, got {solver!r}"
+        )
+    return t_end
 
 
 def _make_monitor(monitor, max_wall, max_steps) -> StepMonitor:

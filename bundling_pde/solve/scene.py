@@ -167,6 +167,7 @@ def solve_scene(
     grid_points: int = DEFAULT_GRID_POINTS,
     state=None,
     reduce: bool | None = None,
+    protocol=None,
     interval: float = 0.05,
     steady_tol: float | None = None,
     storage_path=None,
@@ -176,26 +177,23 @@ def solve_scene(
 ) -> Run:
     """Solve `scene` from the straight start (or `state`) until `t_end`.
 
-    A run ended early on request (signal, `max_wall`, `max_steps`; see
-    :func:`~bundling_pde.solve.core.solve`) returns normally with
-    ``run.stop_reason`` set, ``run.t`` the time reached, and its run file holds the
-    states reached (status ``"interrupted"``).
+    A run ended early on request (see :func:`~bundling_pde.solve.core.solve`) returns
+    with ``run.stop_reason`` set, ``run.t`` the time reached, and its run file holds
+    the states reached (status ``"interrupted"``).
 
     Args:
         scene (:class:`~bundling_pde.model.scene.Scene`): the scene
         t_end (float): final time (units of the bending time T_b)
         grid_points (int): in [MIN_GRID_POINTS, MAX_GRID_POINTS]
-        state: initial state (default: straight filaments)
-        reduce (bool or None): see :func:`~bundling_pde.model.factory.make_pde`
+        state: initial state (default straight)
+        reduce (bool or None), protocol: see :func:`~bundling_pde.model.factory.make_pde`
         interval (float): simulation-time interval of the trackers and storage
         steady_tol (float or None): stop once max |dr/dt| falls below this
-        storage_path: write the trajectory to this HDF5 file (safely, see
-            :class:`~bundling_pde.io.storage.RunWriter`)
+        storage_path: HDF5 file for the trajectory (a :class:`RunWriter`)
         overwrite (bool): replace an existing `storage_path` (else FileExistsError)
         protect: files `storage_path` must never replace (e.g. the scene file)
         **options: of :func:`~bundling_pde.solve.core.solve` (``solver``,
-            ``backend``, ``trackers``, ``monitor``, ``max_wall``, ``max_steps``,
-            ``progress``) and of the solver (``rtol``, ``atol``, ``dt``, ...)
+            ``trackers``, ``monitor``, ``max_steps``, ...) and of the solver (``rtol``)
 
     Raises:
         TypeError, ValueError: a parameter out of its range (named)
@@ -207,27 +205,18 @@ def solve_scene(
     interval = tracker_interval(interval, 0.0, t_end)  # bounded: see solve
     steady_tol = positive("steady_tol", steady_tol, allow_none=True)
     overwrite = flag("overwrite", overwrite)
-    eq = make_pde(scene, reduce=reduce)
+    eq = make_pde(scene, reduce=reduce, protocol=protocol)
     if state is None:
         grid_points = check_grid_points(grid_points)
         check_memory(scene, grid_points, reduced=eq.reduced)
         state = eq.get_initial_state(make_grid(grid_points))
-    energy, distance = BendingEnergyTracker(eq, interval), DistanceTracker(eq, interval)
-    trackers = [energy, distance]
-    steady = None
-    if steady_tol is not None:
-        steady = SteadyStateTracker(eq, interval, tol=steady_tol)
-        trackers.append(steady)
+    energy, distance, steady = _trackers(eq, interval, steady_tol)
+    trackers = [energy, distance, *([steady] if steady else [])]
     trackers += options.pop("trackers", None) or []
     writer = None
     if storage_path is not None:
-        writer = RunWriter(
-            storage_path,
-            scene,
-            reduced=eq.reduced,
-            overwrite=overwrite,
-            protect=protect,
-        )
+        kw = dict(reduced=eq.reduced, overwrite=overwrite, protect=protect)
+        writer = RunWriter(storage_path, scene, **kw)
     sol = solve(
         eq,
         state,
@@ -238,18 +227,16 @@ def solve_scene(
         **options,
     )
     path = Path(storage_path) if writer is not None and writer.status else None
-    return Run(
-        scene,
-        eq,
-        sol.state,
-        sol.t,
-        energy,
-        distance,
-        steady,
-        sol.info,
-        sol.stop_reason,
-        path,
-    )
+    found = (sol.state, sol.t, energy, distance, steady, sol.info, sol.stop_reason)
+    return Run(scene, eq, *found, path)
+
+
+def _trackers(eq, interval: float, steady_tol: float | None):
+    """The energy, distance and (with `steady_tol`) steady-state trackers of a run."""
+    energy, distance = BendingEnergyTracker(eq, interval), DistanceTracker(eq, interval)
+    if steady_tol is None:
+        return energy, distance, None
+    return energy, distance, SteadyStateTracker(eq, interval, tol=steady_tol)
 
 
 def steady_state(
