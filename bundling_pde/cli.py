@@ -455,7 +455,7 @@ def main(argv: Sequence[str] | None = None) -> int:
             reason = getattr(err, "reason", "SIGINT")
             if reason == "max_wall":
                 return _fail(
-                    "stopped (--max-wall used up) before a step", EXIT_MAX_WALL
+                    "stopped (--max-wall used up) before the run", EXIT_MAX_WALL
                 )
             return _fail(f"interrupted ({reason})", EXIT_SIGNAL[reason])
 

@@ -27,6 +27,7 @@ from collections.abc import Sequence
 
 import numpy as np
 
+from ..numerics.validate import positive
 from .full import BundlingPDE
 from .scene import Scene
 
@@ -91,8 +92,8 @@ class RotationProtocol:
             cycles (int): number of run + tumble cycles (a final run follows)
         """
         run = np.asarray(bundling_number, dtype=float)
-        if run_time <= 0 or tumble_time <= 0:
-            raise ValueError("run_time and tumble_time must be positive")
+        run_time = positive("run_time", run_time)
+        tumble_time = positive("tumble_time", tumble_time)
         if int(cycles) != cycles or cycles < 1:
             raise ValueError(f"cycles must be a positive integer, got {cycles}")
         tumble = run.copy()

@@ -117,12 +117,15 @@ class StepMonitor:
     @contextmanager
     def running(self) -> Iterator[None]:
         """While active, a stop request ends the run at its next step; outside,
-        a signal raises :class:`SignalReceived` at once."""
+        a signal raises :class:`SignalReceived` at once. The wall-time timer of
+        :meth:`catch_signals` ends with the run (what follows is its summary)."""
         self._active += 1
         try:
             yield
         finally:
             self._active -= 1
+            if self._timer and not self._active:  # the run is over: its summary
+                signal.setitimer(signal.ITIMER_REAL, 0)  # is printed in any case
 
     def request_stop(self, reason: str) -> None:
         """Ask the run to end at its next step (safe to call from a signal handler)."""
