@@ -476,7 +476,7 @@ def _main(argv, monitor) -> int:
         return _fail(f"error: out of memory: {err}", EXIT_USAGE)
     except OSError as err:  # file-system errors (and h5py's) are input errors
         return _fail(f"error: {_os_error(err)}", EXIT_USAGE)
-    except RuntimeError as err:  # e.g. SolverInstability: the run went unstable
+    except (RuntimeError, ArithmeticError) as err:  # e.g. SolverInstability
         return _fail(f"run failed: {err}", EXIT_FAILED)
     sys.stdout.write(text + "\n")
     sys.stdout.flush()
