@@ -82,6 +82,8 @@ def run_case(scene: Scene, n: int, solver: str, options: dict, budget: float) ->
         opts.setdefault("atol", 1e-6)
     rate, start = eq.rate_array, time.perf_counter()
     spent = limit(eq, budget)
+    if solver == "rosenbrock":  # call the budgeted eq.rate_array, not the kernel
+        opts.setdefault("compiled_rate", False)
     try:
         res = eq.solve(
             state, T_END, dt=dt, solver=solver, backend="numpy", tracker=None, **opts

@@ -133,6 +133,8 @@ def run_cell(problem: str, solver: str, options: dict, n: int, budget: float):
     state = eq.get_initial_state(n)
     opts = dict(options)
     spent = limit(eq, budget)
+    if solver == "rosenbrock":  # call the budgeted eq.rate_array, not the kernel
+        opts.setdefault("compiled_rate", False)
     dt = opts.pop("dt_h4", None)
     if dt:  # fixed steps: a whole number of them, as py-pde rounds the count
         dt = t_end / math.ceil(t_end * n**4 / dt)

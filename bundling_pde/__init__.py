@@ -12,7 +12,6 @@ the solvers ``"rosenbrock"`` and ``"cvode"`` with py-pde.
 
 from __future__ import annotations
 
-from .io.run import solve_scene, steady_state
 from .io.trackers import BendingEnergyTracker, DistanceTracker, SteadyStateTracker
 from .model.base import FilamentPDE
 from .model.factory import make_pde
@@ -22,6 +21,7 @@ from .model.scene import Repulsion, Scene
 from .numerics import cvode as _cvode  # noqa: F401  (registers solver="cvode")
 from .numerics import rosenbrock as _rosenbrock  # noqa: F401  (registers "rosenbrock")
 from .numerics.newton import newton_steady_state
+from .solve.scene import solve_scene, steady_state
 
 __all__ = [
     "BendingEnergyTracker",

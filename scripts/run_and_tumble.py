@@ -18,11 +18,11 @@ import matplotlib.pyplot as plt
 import numpy as np
 
 from bundling_pde.io.plotting import plot_bending_energy, save_figure
-from bundling_pde.io.run import solve_scene
 from bundling_pde.io.trackers import WindingTracker
 from bundling_pde.model.full import BundlingPDE
 from bundling_pde.model.protocols import RotationProtocol
 from bundling_pde.model.scene import Scene
+from bundling_pde.solve.scene import solve_scene
 
 OUT = Path(__file__).parents[1] / "output"
 QUICK = {
@@ -53,7 +53,7 @@ def main(
     tracker = WindingTracker(eq, 0.005)
     t_end = cycles * (run_time + tumble_time) + run_time
     run = solve_scene(
-        scene, t_end, grid_points=grid_points, eq=eq, interval=0.005, trackers=[tracker]
+        scene, t_end, grid_points=grid_points, protocol=protocol, interval=0.005, trackers=[tracker]
     )
     w = np.c_[tracker.times, tracker.windings]
     fig, (ax1, ax2) = plt.subplots(2, 1, figsize=(7, 5), sharex=True)

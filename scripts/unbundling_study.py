@@ -41,9 +41,9 @@ from pde.trackers.base import FinishedSimulation
 
 from bundling_pde.analysis.diagnostics import pair_distances
 from bundling_pde.io.plotting import COLORS, save_figure
-from bundling_pde.io.run import solve_scene
 from bundling_pde.model.factory import make_pde
 from bundling_pde.model.scene import Repulsion, Scene
+from bundling_pde.solve.scene import solve_scene
 
 sys.path.insert(0, str(Path(__file__).parent))
 from unbundling import CASES, SEPARATED  # noqa: E402
@@ -128,7 +128,7 @@ def unbundle(scene: Scene, run, reversed_ids, grid_points: int, t_end: float) ->
         t_end,
         grid_points=grid_points,
         state=run.eq.expand(run.state),
-        eq=eq,
+        reduce=False,
         interval=0.01,
         steady_tol=1e-5,
         trackers=[CallbackTracker(measure, 0.001), _wall_stop(WALL_LIMIT)],

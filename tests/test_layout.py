@@ -17,7 +17,8 @@ BELOW = {
     "model": {"numerics"},
     "analysis": {"numerics", "model"},
     "io": {"numerics", "model", "analysis"},
-    "study": {"numerics", "model", "analysis", "io"},
+    "solve": {"numerics", "model", "analysis", "io"},
+    "study": {"numerics", "model", "analysis", "io", "solve"},
 }
 
 

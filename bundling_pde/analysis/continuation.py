@@ -42,7 +42,7 @@ commands that measure them).
 from __future__ import annotations
 
 import logging
-import math
+from collections.abc import Callable
 from dataclasses import dataclass, field, replace
 from typing import Any
 
@@ -61,6 +61,7 @@ from ..numerics.continuation import (
     continue_curve,
 )
 from ..numerics.newton import newton_solve, residual_target
+from ..numerics.validate import real
 from .diagnostics import describe_state, validity
 from .errors import fold_error
 
@@ -359,6 +360,7 @@ def continue_branch(
     state: np.ndarray | None = None,
     settings: ContinuationSettings | None = None,
     error: bool | int = False,
+    stop: Callable[[], str | None] | None = None,
     **options,
 ) -> Branch:
     """Continue steady states from `bu_start` until the parameter leaves
@@ -377,6 +379,8 @@ def continue_branch(
         error (bool or int): also estimate the error of the folds (``branch.error``,
             :func:`~bundling_pde.analysis.errors.fold_error`): `True` or 2 from the
             same continuation on a second grid, 3 from three grids
+        stop (callable or None): asked before every step; a reason it returns
+            (e.g. ``"SIGTERM"``) ends the branch there, as its ``stop_reason``
         **options: ``filament``, ``grid_points``, ``reduce`` of
             :class:`BundlingFamily`, or fields of :class:`ContinuationSettings`
             (e.g. ``max_folds=1``) overriding `settings`
@@ -384,9 +388,7 @@ def continue_branch(
     Returns:
         :class:`Branch`
     """
-    for name, value in (("bu_start", bu_start), ("bu_max", bu_max)):
-        if not math.isfinite(value):
-            raise ValueError(f"{name} must be finite, got {value}")
+    bu_start, bu_max = real("bu_start", bu_start), real("bu_max", bu_max)
     if bu_max <= bu_start:
         raise ValueError(f"bu_max must exceed bu_start = {bu_start}, got {bu_max}")
     family_options = {k: options.pop(k) for k in _FAMILY_OPTIONS if k in options}
@@ -397,7 +399,13 @@ def continue_branch(
     u0 = fam.straight() if state is None else np.asarray(state, float).reshape(-1)
     _logger.info("continuing from Bu = %g on %d unknowns", bu_start, fam.size)
     curve = continue_curve(
-        fam.problem, u0, bu_start, (bu_min, bu_max), settings=settings, name="Bu"
+        fam.problem,
+        u0,
+        bu_start,
+        (bu_min, bu_max),
+        settings=settings,
+        name="Bu",
+        stop=stop,
     )
     branch = _branch(fam, curve, settings)
     if error:  # the same continuation on other grids (fold_error)

@@ -107,6 +107,7 @@ import numba as nb
 import numpy as np
 from scipy import sparse
 
+from ..numerics.validate import positive
 from .full import BundlingPDE
 from .operators import clamped_free_operators
 from .scene import Scene
@@ -114,6 +115,11 @@ from .scene import Scene
 KERNEL_MODES = {"off": 0, "local": 1, "straight": 2, "nonlocal": 3}
 """dict: forms of each kernel: ``local`` (the paper's PDE), ``straight`` (the
 finite-length straight-line integrals, O(N n)), ``nonlocal`` (the full integral)"""
+
+MIN_HALF_PANEL = 1e-13
+"""float: narrowest half-width of the central quadrature panel, about 450 units of
+round-off of s in [0, 1]; the panels then number at most about 2 log2(max_panel/n /
+1e-13) + 2 n/max_panel, within the kernel's arrays"""
 
 MODEL_KERNELS = {
     "local": ("local", "local"),
@@ -218,8 +224,7 @@ class NonlocalPDE(BundlingPDE):
             stokeslet = "off"
         if int(order) != order or not 2 <= order <= 32:
             raise ValueError(f"order must be an integer in [2, 32], got {order}")
-        if not (math.isfinite(max_panel) and max_panel > 0):
-            raise ValueError(f"max_panel must be a positive number, got {max_panel}")
+        positive("max_panel", max_panel)
         self.rotlet = rotlet
         self.stokeslet = stokeslet
         self.order = int(order)
@@ -309,7 +314,7 @@ class NonlocalPDE(BundlingPDE):
 
     def make_evolution_rate(self, state, backend) -> Callable:
         """Not offered: the pair integrals are compiled kernels called from numpy, so
-        use the numpy backend (the default of :func:`~bundling_pde.io.run.solve_scene`).
+        use the numpy backend (the default of :func:`~bundling_pde.solve.scene.solve_scene`).
 
         Raises:
             NotImplementedError: always
@@ -576,7 +581,10 @@ def _pair_kernel(
             continue
         # ---- panels graded toward s: central |D| <= a/2, then length = distance
         npan = 0
-        c0 = min(0.5 * a, 0.5 * max_len)
+        # at least MIN_HALF_PANEL: a narrower panel would not move s + c0 off s in
+        # double precision, and the panels would never grow (an endless loop
+        # writing past lo/hi when two points coincide, a -> 0)
+        c0 = max(min(0.5 * a, 0.5 * max_len), MIN_HALF_PANEL)
         lo[npan] = max(0.0, s - c0)
         hi[npan] = min(1.0, s + c0)
         npan += 1

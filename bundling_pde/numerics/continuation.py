@@ -52,6 +52,7 @@ from scipy import sparse
 from scipy.sparse.linalg import spsolve
 
 from .newton import SteadyStateNotFound, newton_solve
+from .validate import positive
 
 _logger = logging.getLogger(__name__)
 
@@ -235,8 +236,8 @@ class StepControl:
     tol: float = 1e-8
 
     def __post_init__(self):
-        if not math.isfinite(self.step):
-            raise ValueError(f"step must be finite, got {self.step}")
+        for name in ("step", "step_min", "step_max"):
+            positive(name, getattr(self, name))
         if not 0 < self.step_min <= self.step <= self.step_max:
             raise ValueError("steps must satisfy 0 < step_min <= step <= step_max")
 
@@ -266,6 +267,7 @@ def continue_curve(
     settings: StepControl | None = None,
     direction: float = 1.0,
     name: str = "p",
+    stop: Callable[[], str | None] | None = None,
 ) -> Curve:
     """Continue the solutions of :math:`F(\\mathbf u, p) = 0` from `p0` until `p`
     leaves `bounds`.
@@ -278,6 +280,8 @@ def continue_curve(
         settings (:class:`StepControl`): step control and stopping rules
         direction (float): sign of :math:`dp/ds` at the start
         name (str): the parameter's name in messages and the stop reason
+        stop (callable or None): asked before every step; a reason it returns
+            (e.g. ``"SIGTERM"``) ends the curve there, as its ``stop_reason``
 
     Returns:
         :class:`Curve`
@@ -285,7 +289,7 @@ def continue_curve(
     Raises:
         SteadyStateNotFound: if Newton's method fails at `p0`
     """
-    return _Stepper(problem, settings or StepControl(), bounds, name).run(
+    return _Stepper(problem, settings or StepControl(), bounds, name, stop).run(
         np.asarray(u0, dtype=float).reshape(-1), float(p0), direction
     )
 
@@ -294,9 +298,10 @@ class _Stepper:
     """The predictor-corrector loop of :func:`continue_curve`, step by step."""
 
     def __init__(
-        self, problem: ContinuationProblem, settings: StepControl, bounds, name
+        self, problem: ContinuationProblem, settings: StepControl, bounds, name, stop
     ):
         self.problem = problem
+        self.stop = stop
         self.name = name
         self.settings = settings
         self.p_min, self.p_max = (float(b) for b in bounds)
@@ -325,6 +330,9 @@ class _Stepper:
         curve.points.append(z)
         ds = cfg.step
         for _ in range(cfg.max_steps):
+            if self.stop is not None and (reason := self.stop()):
+                curve.stop_reason = reason
+                return curve
             step = self.step(z, t, ds)
             if step is None:  # no acceptable point: halve the step
                 ds /= 2

@@ -6,4 +6,6 @@ case of the study file's grid and writes ``DIR/results.csv``; see
 cases), :mod:`~bundling_pde.study.tasks` (what a case runs),
 :mod:`~bundling_pde.study.table` (records and table) and
 :mod:`~bundling_pde.study.execute` (Dask, resuming).
+:mod:`~bundling_pde.study.sweeps` holds the hysteresis sweeps of steady states
+(each Bu from the previous steady state), locally or on a Dask cluster.
 """

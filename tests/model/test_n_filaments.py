@@ -6,12 +6,12 @@ import numpy as np
 import pytest
 
 from bundling_pde.analysis.diagnostics import pair_distances, winding_angle
-from bundling_pde.io.run import solve_scene
 from bundling_pde.io.trackers import WindingTracker
 from bundling_pde.model.factory import make_pde
 from bundling_pde.model.full import BundlingPDE
 from bundling_pde.model.protocols import RotationProtocol
 from bundling_pde.model.scene import Scene
+from bundling_pde.solve.scene import solve_scene
 
 
 def test_protocol_is_piecewise_constant_and_validated():
@@ -40,7 +40,7 @@ def winding_record(eq, scene, t_end, pairs, n=48, state=None):
         scene,
         t_end,
         grid_points=n,
-        eq=eq,
+        protocol=eq.protocol,  # the PDE make_pde builds: the class of eq
         state=state,
         interval=0.01,
         trackers=[tracker],
