@@ -22,8 +22,8 @@ import numpy as np
 
 from bundling_pde.analysis import errors
 from bundling_pde.analysis.continuation import continue_branch
-from bundling_pde.io.run import solve_scene, steady_state
 from bundling_pde.model.scene import Scene
+from bundling_pde.solve.scene import solve_scene, steady_state
 
 SCENES = Path(__file__).parents[1] / "scenes"
 

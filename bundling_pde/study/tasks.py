@@ -38,11 +38,11 @@ from typing import Any
 import numpy as np
 
 from ..analysis.diagnostics import pair_distances, winding_angle
-from ..io.run import solve_scene, steady_state
 from ..model.factory import make_pde
 from ..model.operators import clamped_free_operators
 from ..model.scene import Scene
 from ..numerics.interrupt import StepMonitor
+from ..solve.scene import solve_scene, steady_state
 from .table import write_csv_atomic
 
 
@@ -210,7 +210,7 @@ def reverse_task(scene: Scene, opts: dict, run_file: Path | None) -> dict[str, A
         flipped,
         opts["t_end"],
         state=state,
-        eq=eq,
+        reduce=False,
         trackers=[_distance_tracker(eq, mixed, record, opts["interval"])],
         **kw,
         **_stepping(opts),

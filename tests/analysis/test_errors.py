@@ -15,11 +15,11 @@ from bundling_pde.analysis.asymptotics import (
     small_bu_y2_polynomial,
 )
 from bundling_pde.analysis.continuation import continue_branch
-from bundling_pde.io.run import solve_scene, steady_state
 from bundling_pde.model.base import make_grid
 from bundling_pde.model.ring import RingPDE
 from bundling_pde.model.scene import Scene
 from bundling_pde.numerics.newton import newton_steady_state
+from bundling_pde.solve.scene import solve_scene, steady_state
 
 
 def newton_pair(bu: float, n: int, **scene_options):

@@ -95,8 +95,10 @@ def test_tangent_and_corrector():
 def test_bad_step_control():
     with pytest.raises(ValueError, match="step_min <= step <= step_max"):
         StepControl(step=2.0, step_max=1.0)
-    with pytest.raises(ValueError, match="step must be finite"):
+    with pytest.raises(ValueError, match="step must be a positive finite number"):
         StepControl(step=math.nan)
+    with pytest.raises(ValueError, match="step_min must be a positive finite number"):
+        StepControl(step_min=-1.0)
 
 
 def test_newton_full_steps_versus_backtracking():
