@@ -25,6 +25,7 @@ on ``CartesianGrid([[0, 1]], n)`` with labels ``x1, y1, x2, y2, ...``.
 from __future__ import annotations
 
 import math
+from functools import cache
 
 import numba as nb
 import numpy as np
@@ -36,8 +37,21 @@ from . import interactions as ia
 from .base import FilamentPDE, bending_energy, make_grid, straight_state
 from .operators import clamped_free_operators
 from .scene import Scene
+from .terms import REPULSION, ROTLET, STOKESLET, PairTerm, chain, fourth_difference
 
 __all__ = ["BundlingPDE", "bending_energy", "make_grid", "straight_state"]
+
+
+def scene_pair_terms(scene: Scene) -> tuple[PairTerm, ...]:
+    """The pair terms `scene` needs, in the order they are added: the rotlet always,
+    the stokeslet coupling and the repulsion when the scene switches them on. This is
+    where a new pair term of the local model is added (see ``docs/terms.md``)."""
+    terms = [ROTLET]
+    if scene.bending_coupling:
+        terms.append(STOKESLET)
+    if scene.repulsion_active:
+        terms.append(REPULSION)
+    return tuple(terms)
 
 
 class BundlingPDE(FilamentPDE):
@@ -52,9 +66,9 @@ class BundlingPDE(FilamentPDE):
 
     with the stokeslet coefficient :math:`\mathcal{L} = \ln(\epsilon_h d)/
     \ln\epsilon_a` and the repulsion factor :math:`g` of
-    :mod:`bundling_pde.model.interactions`. Only the terms the scene switches on are
-    evaluated: without repulsion or bending coupling those loops are skipped, in the
-    numpy and the compiled path alike.
+    :mod:`bundling_pde.model.terms`. The pair terms are those of
+    :func:`scene_pair_terms`, decided once here; the numpy rate, the Jacobian and the
+    compiled rate (one kernel per combination of terms) all add exactly those.
 
     Args:
         scene (:class:`~bundling_pde.model.scene.Scene`): filaments and parameters
@@ -69,6 +83,23 @@ class BundlingPDE(FilamentPDE):
         # scatter of pair terms onto filaments: rate[a] += X_k, rate[b] += Y_k
         self._onto_a = np.eye(nf)[:, self._pairs[:, 0]]  # (N, P)
         self._onto_b = np.eye(nf)[:, self._pairs[:, 1]]
+        self.terms = scene_pair_terms(scene)
+        self._term_rate = chain(tuple(term.rate for term in self.terms))
+        self._term_jacobian = chain(
+            tuple(term.jacobian for term in self.terms), jacobian=True
+        )
+
+    def term_parameters(self, term: PairTerm) -> tuple:
+        """The parameters `p` of one pair term for this scene."""
+        if term is STOKESLET:
+            return (math.log(self.scene.eps_a), math.log(self.scene.eps_h))
+        if term is REPULSION:
+            return (float(self._rep_amp), float(self._rep_q))
+        return ()
+
+    @property
+    def _params(self) -> tuple:
+        return tuple(self.term_parameters(term) for term in self.terms)
 
     # -- state -----------------------------------------------------------------------
     def filament_positions(self, state: FieldCollection) -> np.ndarray:
@@ -76,32 +107,48 @@ class BundlingPDE(FilamentPDE):
         return np.array(state.data).reshape(self.scene.num_filaments, 2, -1)  # a copy
 
     # -- right-hand side -------------------------------------------------------------
+    def _fourth_differences(self, pos: np.ndarray) -> np.ndarray:
+        """The bending term's fourth differences of positions (N, 2, n)."""
+        nf, _, n = pos.shape
+        d4r = np.empty((2 * nf, n))
+        bands = clamped_free_operators(n).d4_bands
+        fourth_difference(bands, pos.reshape(2 * nf, n), self.scene.bases, d4r)
+        return d4r.reshape(pos.shape)
+
+    def _pair_arguments(self, pos: np.ndarray, d4r: np.ndarray, t: float) -> tuple:
+        """The arguments of the pair terms for all pairs at once, arrays (P, n)."""
+        a, b = self._pairs.T
+        bu = np.asarray(self.bundling_numbers(t), dtype=float)
+        dx = pos[a, 0] - pos[b, 0]
+        dy = pos[a, 1] - pos[b, 1]
+        d2 = dx**2 + dy**2
+        fa, fb = d4r[a], d4r[b]
+        return (
+            dx,
+            dy,
+            d2,
+            bu[a, None],
+            bu[b, None],
+            fa[:, 0],
+            fa[:, 1],
+            fb[:, 0],
+            fb[:, 1],
+        )
+
     def rate_array(self, data: np.ndarray, t: float = 0) -> np.ndarray:
         """The numpy right-hand side on a raw state array (shape of ``state.data``).
 
         The pair terms are evaluated for all pairs a < b at once (arrays with a leading
         pair axis) and scattered onto the filaments."""
-        scene = self.scene
         n = data.shape[-1]
-        pos = data.reshape(scene.num_filaments, 2, n)
-        d4r = clamped_free_operators(n).fourth_derivative(pos, scene.bases)
+        pos = np.ascontiguousarray(data, dtype=float).reshape(-1, 2, n)
+        d4r = self._fourth_differences(pos)
         if not len(self._pairs):
             return -d4r.reshape(data.shape)
-        a, b = self._pairs.T
-        bu = np.asarray(self.bundling_numbers(t), dtype=float)
-        delta = pos[a] - pos[b]  # (P, 2, n)
-        d2 = delta[:, 0] ** 2 + delta[:, 1] ** 2
-        rot = ia.rotlet(delta, d2)
-        on_a = rot * bu[b, None, None]  # rate[a] += on_a, rate[b] += on_b
-        on_b = rot * -bu[a, None, None]
-        if scene.bending_coupling:
-            coeff = self._coupling(d2)[:, None, :]
-            on_a -= coeff * d4r[b]
-            on_b -= coeff * d4r[a]
-        if self._rep_amp:
-            force = ia.repulsion_factor(d2, self._rep_amp, self._rep_q)[:, None] * delta
-            on_a += force
-            on_b -= force
+        args = self._pair_arguments(pos, d4r, t)
+        ax, ay, bx, by = self._term_rate(*args, self._params)
+        on_a = np.stack(np.broadcast_arrays(ax, ay), axis=1)
+        on_b = np.stack(np.broadcast_arrays(bx, by), axis=1)
         rate = self._scatter(on_a, on_b) - d4r
         return rate.reshape(data.shape)
 
@@ -118,61 +165,46 @@ class BundlingPDE(FilamentPDE):
         return flat.reshape((-1, *shape))
 
     def _rate_kernel(self):
-        return _bundling_rate_kernel
+        return pair_rate_kernel(self.terms)
 
     def _kernel_args(self, n: int) -> tuple:
         op = clamped_free_operators(n)
-        scene = self.scene
-        return (
-            op.d4_bands,
-            np.ascontiguousarray(scene.bases),
-            math.log(scene.eps_a),
-            math.log(scene.eps_h),
-            scene.bending_coupling,
-            float(self._rep_amp),
-            float(self._rep_q),
-        )
+        return (op.d4_bands, np.ascontiguousarray(self.scene.bases), self._params)
 
     # -- Jacobian --------------------------------------------------------------------
     def jacobian(self, state_data: np.ndarray, t: float = 0) -> sparse.csc_matrix:
         r"""Sparse Jacobian :math:`\partial \dot{\mathbf{r}} / \partial \mathbf{r}` of
         the flattened state (the ordering of ``state.data.ravel()``).
 
-        Its values are computed for all pairs at once, in the order of the pattern of
-        :meth:`_jacobian_pattern`, which is built once per grid."""
-        scene = self.scene
-        nf = scene.num_filaments
+        Its values are the terms' Jacobians for all pairs at once, in the order of the
+        pattern of :meth:`_jacobian_pattern`, which is built once per grid."""
+        nf = self.scene.num_filaments
         n = np.asarray(state_data).shape[-1]
-        pos = np.asarray(state_data).reshape(nf, 2, n)
+        pos = np.ascontiguousarray(state_data, dtype=float).reshape(nf, 2, n)
         assembler, d4 = self._jacobian_pattern(n)
         vals = [np.tile(-d4.data, 2 * nf)]  # bending of every filament and component
         if len(self._pairs):
-            a, b = self._pairs.T
-            bu = np.asarray(self.bundling_numbers(t), dtype=float)
-            delta = pos[a] - pos[b]
-            d2 = delta[:, 0] ** 2 + delta[:, 1] ** 2
-            rot = ia.rotlet_derivative(delta, d2)  # (P, 2, 2, n), wrt delta
-            ka = rot * bu[b, None, None, None]  # of rate[a]
-            kb = rot * -bu[a, None, None, None]  # of rate[b]
-            if self._rep_amp:
-                rep = ia.repulsion_derivative(delta, d2, self._rep_amp, self._rep_q)
-                ka += rep
-                kb -= rep
-            if scene.bending_coupling:
-                op = clamped_free_operators(n)
-                d4r = op.fourth_derivative(pos, scene.bases)
-                # the coefficient's gradient wrt delta is 2 delta dL/d(d2)
-                dlog = (
-                    2
-                    * delta
-                    * ia.stokeslet_coefficient_derivative(d2, scene.eps_a)[:, None]
-                )
-                ka -= d4r[b][:, :, None, :] * dlog[:, None, :, :]
-                kb -= d4r[a][:, :, None, :] * dlog[:, None, :, :]
-                coupling = -self._coupling(d2)[:, d4.row] * d4.data  # (P, nnz)
+            args = self._pair_arguments(pos, self._fourth_differences(pos), t)
+            params = self._params
+            jac = np.broadcast_arrays(*self._term_jacobian(*args, params))
+            ka = np.stack(jac[:4], axis=1).reshape(-1, 2, 2, n)  # of rate[a], wrt delta
+            kb = np.stack(jac[4:], axis=1).reshape(-1, 2, 2, n)  # of rate[b]
+            weight = self._bending_weight(args[2], params)
+            if weight is not None:
+                coupling = weight[:, d4.row] * d4.data  # (P, nnz)
                 vals.append(np.repeat(coupling, 4, axis=0).ravel())
             vals.append(np.stack([ka, -ka, kb, -kb], axis=1).ravel())
         return assembler.assemble(np.concatenate(vals))
+
+    def _bending_weight(self, d2: np.ndarray, params: tuple) -> np.ndarray | None:
+        """Coefficient (P, n) of the partner's fourth difference, summed over the terms
+        that have one (None if none has)."""
+        weights = [
+            term.bending_weight(d2, p)
+            for term, p in zip(self.terms, params, strict=True)
+            if term.bending_weight is not None
+        ]
+        return sum(weights) if weights else None
 
     def _jacobian_pattern(self, n: int) -> tuple[PatternAssembler, sparse.coo_matrix]:
         """The Jacobian's pattern on `n` points and the fourth difference as triplets.
@@ -188,7 +220,7 @@ class BundlingPDE(FilamentPDE):
             idx = np.arange(n)
             rows = [r * n + d4.row for r in range(2 * nf)]
             cols = [r * n + d4.col for r in range(2 * nf)]
-            if self.scene.bending_coupling:
+            if any(term.bending_weight for term in self.terms):
                 for a, b in self._pairs:
                     for p, q in ((a, b), (b, a)):
                         for c in range(2):
@@ -208,43 +240,42 @@ class BundlingPDE(FilamentPDE):
         return self._cache[key]
 
 
-@nb.njit(cache=True)
-def _bundling_rate_kernel(
-    data, out, bu, bands, bases, ln_eps_a, ln_eps_h, coupling, rep_amp, rep_q
-):  # pragma: no cover - compiled
-    nrow, n = data.shape
-    nf = nrow // 2
-    d4r = np.empty_like(data)
-    for r in range(nrow):
-        base = bases[r // 2, r % 2]
-        for i in range(n):
-            acc = 0.0
-            for k in range(7):
-                j = i + k - 3
-                if 0 <= j < n:
-                    acc += bands[i, k] * (data[r, j] - base)
-            d4r[r, i] = acc
-            out[r, i] = -acc
-    rep_exp = -(rep_q + 2.0) / 2.0
-    for a in range(nf):
-        for b in range(a + 1, nf):
+@cache
+def pair_rate_kernel(terms: tuple[PairTerm, ...]):
+    """The compiled rate ``kernel(data, out, bu, bands, bases, params)`` of N
+    filaments with the pair terms `terms` (one kernel per combination of terms,
+    compiled once and cached on disk)."""
+    add_terms = chain(tuple(term.rate for term in terms))
+
+    @nb.njit(cache=True)
+    def kernel(data, out, bu, bands, bases, params):  # pragma: no cover - compiled
+        nrow, n = data.shape
+        d4r = np.empty_like(data)
+        fourth_difference(bands, data, bases, d4r)
+        for r in range(nrow):
             for i in range(n):
-                dx = data[2 * a, i] - data[2 * b, i]
-                dy = data[2 * a + 1, i] - data[2 * b + 1, i]
-                d2 = dx * dx + dy * dy
-                out[2 * a, i] += -bu[b] * dy / d2
-                out[2 * a + 1, i] += bu[b] * dx / d2
-                out[2 * b, i] += bu[a] * dy / d2
-                out[2 * b + 1, i] += -bu[a] * dx / d2
-                if coupling:
-                    coeff = ia.stokeslet_coefficient_ln(d2, ln_eps_a, ln_eps_h)
-                    out[2 * a, i] -= coeff * d4r[2 * b, i]
-                    out[2 * a + 1, i] -= coeff * d4r[2 * b + 1, i]
-                    out[2 * b, i] -= coeff * d4r[2 * a, i]
-                    out[2 * b + 1, i] -= coeff * d4r[2 * a + 1, i]
-                if rep_amp > 0:
-                    g = rep_amp * d2**rep_exp
-                    out[2 * a, i] += g * dx
-                    out[2 * a + 1, i] += g * dy
-                    out[2 * b, i] -= g * dx
-                    out[2 * b + 1, i] -= g * dy
+                out[r, i] = -d4r[r, i]
+        for a in range(nrow // 2):
+            for b in range(a + 1, nrow // 2):
+                xa, ya, xb, yb = 2 * a, 2 * a + 1, 2 * b, 2 * b + 1
+                for i in range(n):
+                    dx = data[xa, i] - data[xb, i]
+                    dy = data[ya, i] - data[yb, i]
+                    vax, vay, vbx, vby = add_terms(
+                        dx,
+                        dy,
+                        dx * dx + dy * dy,
+                        bu[a],
+                        bu[b],
+                        d4r[xa, i],
+                        d4r[ya, i],
+                        d4r[xb, i],
+                        d4r[yb, i],
+                        params,
+                    )
+                    out[xa, i] += vax
+                    out[ya, i] += vay
+                    out[xb, i] += vbx
+                    out[yb, i] += vby
+
+    return kernel

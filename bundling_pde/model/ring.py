@@ -30,6 +30,7 @@ holds only filament 1 (labels ``x1, y1``); :meth:`RingPDE.expand` rebuilds the o
 from __future__ import annotations
 
 import math
+from functools import cache
 
 import numba as nb
 import numpy as np
@@ -37,10 +38,18 @@ from pde import FieldCollection, ScalarField
 from scipy import sparse
 
 from ..numerics.assembly import PatternAssembler
-from . import interactions as ia
 from .base import FilamentPDE
 from .operators import clamped_free_operators
 from .scene import Scene
+from .terms import (
+    REPULSION,
+    RING_STOKESLET,
+    ROTLET,
+    PairTerm,
+    chain,
+    fourth_difference,
+    fourth_difference_at,
+)
 
 _BLOCKS = ((0, 0), (0, 1), (1, 0), (1, 1))
 """tuple: the (row, column) components of the point blocks of the Jacobian"""
@@ -50,6 +59,17 @@ def beta_n(num_filaments: int) -> float:
     r""":math:`\beta_N` of Eq. ``eq:finalN`` (:math:`\beta_2 = -\ln 2`)."""
     phi = 2 * np.pi * np.arange(1, num_filaments) / num_filaments
     return float(np.sum(np.cos(phi) * np.log(np.sqrt(2 - 2 * np.cos(phi)))))
+
+
+def ring_pair_terms(scene: Scene) -> tuple[PairTerm, ...]:
+    """The terms of filament 1 of a ring, in the order they are added: the rotlet of
+    the ring always, its stokeslet coupling and repulsion when the scene has them."""
+    terms = [ROTLET]
+    if scene.bending_coupling:
+        terms.append(RING_STOKESLET)
+    if scene.repulsion_active:
+        terms.append(REPULSION)
+    return tuple(terms)
 
 
 def _repulsion_ring_sum(num_filaments: int, q: float) -> float:
@@ -69,8 +89,10 @@ class RingPDE(FilamentPDE):
         K = 1 + \frac{\beta_N}{\ln\epsilon_a} - \mathcal{L}(|\mathbf{r}|),
 
     with :math:`\mathcal{L}` the stokeslet coefficient of
-    :mod:`bundling_pde.model.interactions` (at the distance :math:`|\mathbf{r}|` from the
-    centre) and :math:`K = 1` without bending coupling.
+    :mod:`bundling_pde.model.terms` (at the distance :math:`|\mathbf{r}|` from the
+    centre) and :math:`K = 1` without bending coupling. The terms are the pair terms
+    of :mod:`bundling_pde.model.terms` with the centre as partner
+    (:math:`\boldsymbol\Delta = \mathbf{r}`), chosen by :func:`ring_pair_terms`.
 
     Args:
         scene (:class:`~bundling_pde.model.scene.Scene`): a ring scene
@@ -97,6 +119,11 @@ class RingPDE(FilamentPDE):
         self._rotlet_factor = (num - 1) / 2  # rotlet coefficient per unit Bu
         self._rep_amp *= _repulsion_ring_sum(num, self._rep_q)  # summed over the ring
         self._base = np.ascontiguousarray(scene.bases[:1])
+        self.terms = ring_pair_terms(scene)
+        self._term_rate = chain(tuple(term.rate for term in self.terms))
+        self._term_jacobian = chain(
+            tuple(term.jacobian for term in self.terms), jacobian=True
+        )
         theta = 2 * np.pi * np.arange(num) / num
         c, s = np.cos(theta), np.sin(theta)
         self._rotations = np.moveaxis(np.array([[c, -s], [s, c]]), -1, 0)  # (N, 2, 2)
@@ -104,6 +131,10 @@ class RingPDE(FilamentPDE):
     def filament_positions(self, state: FieldCollection) -> np.ndarray:
         """Positions of all N filaments, shape (N, 2, n), by rotating filament 1."""
         return self._positions_of(state.data, self.num_filaments)
+
+    @property
+    def _params(self) -> tuple:
+        return tuple(self.term_parameters(term) for term in self.terms)
 
     def expand(self, state: FieldCollection) -> FieldCollection:
         """The full N-filament state (labels ``x1, y1, ..., xN, yN``)."""
@@ -115,69 +146,61 @@ class RingPDE(FilamentPDE):
         ]
         return FieldCollection(fields)
 
-    def _coefficient(self, rho2: np.ndarray, derivative: bool = True):
-        """Bending coefficient K(|r|) and, if asked, its derivative dK/d(rho2)."""
-        scene = self.scene
-        if not scene.bending_coupling:
-            return 1.0, 0.0
-        coeff = (
-            1
-            + self.beta / math.log(scene.eps_a)
-            - ia.stokeslet_coefficient(rho2, scene.eps_a, scene.eps_h)
-        )
-        if not derivative:
-            return coeff, None
-        return coeff, -ia.stokeslet_coefficient_derivative(rho2, scene.eps_a)
-
     def _rotlet(self, t: float) -> float:
         """Rotlet coefficient (N - 1) Bu / 2 at time `t`."""
         return self._rotlet_factor * float(self.bundling_numbers(t)[0])
 
+    def term_parameters(self, term: PairTerm) -> tuple:
+        """The parameters `p` of one term for this ring."""
+        scene = self.scene
+        if term is RING_STOKESLET:
+            ln_a = math.log(scene.eps_a)
+            return (ln_a, math.log(scene.eps_h), self.beta / ln_a)
+        if term is REPULSION:
+            return (float(self._rep_amp), float(self._rep_q))
+        return ()
+
+    def _term_arguments(self, r: np.ndarray, t: float) -> tuple:
+        """Arguments of the terms at every point: the centre is the partner."""
+        d4r = np.empty_like(r)
+        bands = clamped_free_operators(r.shape[-1]).d4_bands
+        fourth_difference(bands, r, self._base, d4r)
+        bu = self._rotlet(t)
+        rho2 = r[0] ** 2 + r[1] ** 2
+        return d4r, (r[0], r[1], rho2, bu, bu, d4r[0], d4r[1], d4r[0], d4r[1])
+
     def rate_array(self, data: np.ndarray, t: float = 0) -> np.ndarray:
         """The numpy right-hand side on a raw state array (shape of ``state.data``)."""
-        r = data.reshape(2, -1)
-        op = clamped_free_operators(r.shape[-1])
-        d4r = op.fourth_derivative(r, self._base[0])
-        rho2 = r[0] ** 2 + r[1] ** 2
-        coeff, _ = self._coefficient(rho2, derivative=False)
-        rate = -coeff * d4r + ia.rotlet(r, rho2, self._rotlet(t))
-        if self._rep_amp:
-            rate += ia.repulsion_factor(rho2, self._rep_amp, self._rep_q) * r
+        r = np.ascontiguousarray(data, dtype=float).reshape(2, -1)
+        d4r, args = self._term_arguments(r, t)
+        vx, vy, _, _ = self._term_rate(*args, self._params)
+        rate = np.stack(np.broadcast_arrays(vx, vy)) - d4r
         return rate.reshape(data.shape)
 
     def _rate_kernel(self):
-        return _ring_rate_kernel
+        return ring_rate_kernel(self.terms)
 
     def _kernel_args(self, n: int) -> tuple:
-        scene = self.scene
         return (
             clamped_free_operators(n).d4_bands,
             self._base[0].copy(),
             self._rotlet_factor,
-            math.log(scene.eps_a),
-            math.log(scene.eps_h),
-            self.beta,
-            scene.bending_coupling,
-            float(self._rep_amp),
-            float(self._rep_q),
+            self._params,
         )
 
     def jacobian(self, state_data: np.ndarray, t: float = 0) -> sparse.csc_matrix:
         """Sparse Jacobian of the flattened state (x1 then y1)."""
-        r = np.asarray(state_data).reshape(2, -1)
+        r = np.ascontiguousarray(state_data, dtype=float).reshape(2, -1)
         n = r.shape[-1]
         assembler, d4 = self._jacobian_pattern(n)
-        rho2 = r[0] ** 2 + r[1] ** 2
-        point = ia.rotlet_derivative(r, rho2, self._rotlet(t))  # (2, 2, n)
-        if self._rep_amp:
-            point += ia.repulsion_derivative(r, rho2, self._rep_amp, self._rep_q)
+        _, args = self._term_arguments(r, t)
+        params = self._params
+        jac = np.broadcast_arrays(*self._term_jacobian(*args, params))
+        point = np.stack(jac[:4])  # (4, n): the 2 x 2 point blocks, _BLOCKS order
         bending = -d4.data
-        if self.scene.bending_coupling:
-            coeff, dcoeff = self._coefficient(rho2)
-            d4r = clamped_free_operators(n).fourth_derivative(r, self._base[0])
-            # -d4r dK/dr: the coefficient depends on rho2, d(rho2)/dr = 2 r
-            point -= d4r[:, None, :] * (2 * dcoeff * r)[None, :, :]
-            bending = bending * coeff[d4.row]
+        for term, p in zip(self.terms, params, strict=True):
+            if term.bending_weight is not None:
+                bending = bending + term.bending_weight(args[2], p)[d4.row] * d4.data
         # values in the order of the pattern: bending of x, of y, point blocks _BLOCKS
         return assembler.assemble(np.concatenate([bending, bending, point.ravel()]))
 
@@ -209,45 +232,25 @@ class RingPDE(FilamentPDE):
         return self._positions_of(state_data)
 
 
-@nb.njit(cache=True)
-def _ring_rate_kernel(
-    data,
-    out,
-    bu,
-    bands,
-    base,
-    rotlet_factor,
-    ln_eps_a,
-    ln_eps_h,
-    beta,
-    coupling,
-    rep_amp,
-    rep_q,
-):  # pragma: no cover - compiled
-    n = data.shape[1]
-    rotlet = rotlet_factor * bu[0]
-    rep_exp = -(rep_q + 2.0) / 2.0
-    for i in range(n):
-        d4x = 0.0
-        d4y = 0.0
-        for k in range(7):
-            j = i + k - 3
-            if 0 <= j < n:
-                d4x += bands[i, k] * (data[0, j] - base[0])
-                d4y += bands[i, k] * (data[1, j] - base[1])
-        x = data[0, i]
-        y = data[1, i]
-        rho2 = x * x + y * y
-        coeff = 1.0
-        if coupling:
-            coeff = (
-                1.0
-                + beta / ln_eps_a
-                - ia.stokeslet_coefficient_ln(rho2, ln_eps_a, ln_eps_h)
+@cache
+def ring_rate_kernel(terms: tuple[PairTerm, ...]):
+    """The compiled rate ``kernel(data, out, bu, bands, base, rotlet_factor, params)``
+    of filament 1 of a ring with the terms `terms` (one kernel per combination,
+    compiled once and cached on disk)."""
+    add_terms = chain(tuple(term.rate for term in terms))
+
+    @nb.njit(cache=True)
+    def kernel(data, out, bu, bands, base, rotlet_factor, params):  # pragma: no cover
+        rotlet = rotlet_factor * bu[0]
+        for i in range(data.shape[1]):
+            fx = fourth_difference_at(bands, data[0], base[0], i)
+            fy = fourth_difference_at(bands, data[1], base[1], i)
+            x = data[0, i]
+            y = data[1, i]
+            vx, vy, _, _ = add_terms(
+                x, y, x * x + y * y, rotlet, rotlet, fx, fy, fx, fy, params
             )
-        out[0, i] = -coeff * d4x - rotlet * y / rho2
-        out[1, i] = -coeff * d4y + rotlet * x / rho2
-        if rep_amp > 0:
-            g = rep_amp * rho2**rep_exp
-            out[0, i] += g * x
-            out[1, i] += g * y
+            out[0, i] = vx - fx
+            out[1, i] = vy - fy
+
+    return kernel
