@@ -95,7 +95,9 @@ weight matrix. The pair blocks are dense.
 
    NonlocalPDE
    pair_flow
-   KERNEL_MODES
+   MODEL_KERNELS
+
+The compiled parts of the integrals are in :mod:`bundling_pde.model.nonlocal_kernels`.
 """
 
 from __future__ import annotations
@@ -103,17 +105,14 @@ from __future__ import annotations
 import math
 from collections.abc import Callable
 
-import numba as nb
 import numpy as np
 from scipy import sparse
 
 from .full import BundlingPDE
-from .operators import clamped_free_operators
+from .nonlocal_kernels import KERNEL_FORMS, pair_kernel
+from .operators import cell_centres, clamped_free_operators
 from .scene import Scene
-
-KERNEL_MODES = {"off": 0, "local": 1, "straight": 2, "nonlocal": 3}
-"""dict: forms of each kernel: ``local`` (the paper's PDE), ``straight`` (the
-finite-length straight-line integrals, O(N n)), ``nonlocal`` (the full integral)"""
+from .terms import REPULSION, chain
 
 MODEL_KERNELS = {
     "local": ("local", "local"),
@@ -147,37 +146,44 @@ def pair_flow(
         force_j (:class:`numpy.ndarray`): force density on the fluid, shape (2, n)
         bundling_number (float): :math:`\mathrm{Bu}_j`
         eps_a, eps_h (float): slenderness and spacing over length
-        rotlet, stokeslet (str): forms of the kernels (:data:`KERNEL_MODES`)
+        rotlet, stokeslet (str): forms of the kernels
+            (:data:`~bundling_pde.model.nonlocal_kernels.KERNEL_FORMS`)
         order (int): Gauss-Legendre nodes per panel
         max_panel (float): largest panel length in grid spacings
     """
     pos_i = np.ascontiguousarray(pos_i, dtype=float)
-    pos_j = np.ascontiguousarray(pos_j, dtype=float)
-    force_j = np.ascontiguousarray(force_j, dtype=float)
     n = pos_i.shape[-1]
     out = np.zeros((2, n))
-    xg, wg = np.polynomial.legendre.leggauss(int(order))
-    dummy3, dummy4 = np.zeros((1, 2, 2)), np.zeros((1, 1, 1, 1))
-    _pair_kernel(
+    kernel = pair_kernel(_form(rotlet, "rotlet"), _form(stokeslet, "stokeslet"), False)
+    kernel(
         pos_i,
-        pos_j,
-        force_j,
-        (np.arange(n) + 0.5) / n,
-        float(bundling_number),
-        float(eps_h),
-        1.0 / (2.0 * math.log(1.0 / eps_a)),
-        KERNEL_MODES[rotlet],
-        KERNEL_MODES[stokeslet],
-        xg,
-        wg,
+        np.ascontiguousarray(pos_j, dtype=float),
+        np.ascontiguousarray(force_j, dtype=float),
+        cell_centres(n),
+        _coefficients(float(bundling_number), eps_a, eps_h),
+        *np.polynomial.legendre.leggauss(int(order)),
         float(max_panel) / n,
-        False,
         out,
-        dummy3,
-        dummy4,
-        dummy4,
+        *_NO_JACOBIAN,
     )
     return out
+
+
+_NO_JACOBIAN = (np.zeros((1, 2, 2)), np.zeros((1, 1, 1, 1)), np.zeros((1, 1, 1, 1)))
+"""the Jacobian arrays a kernel built without its Jacobian is given (and ignores)"""
+
+
+def _form(value: str, name: str) -> str:
+    """Check the form `value` of the kernel `name`."""
+    if value not in KERNEL_FORMS:
+        raise ValueError(f"{name} must be one of {sorted(KERNEL_FORMS)}, got {value!r}")
+    return value
+
+
+def _coefficients(bu: float, eps_a: float, eps_h: float) -> tuple:
+    """``coef`` of :mod:`bundling_pde.model.nonlocal_kernels`."""
+    c_stk = 1.0 / (2.0 * math.log(1.0 / eps_a))
+    return (eps_h * eps_h, bu, eps_h, c_stk, math.log(eps_a), math.log(eps_h))
 
 
 class NonlocalPDE(BundlingPDE):
@@ -185,7 +191,8 @@ class NonlocalPDE(BundlingPDE):
 
     Args:
         scene (:class:`~bundling_pde.model.scene.Scene`): filaments and parameters
-        rotlet (str): form of the rotlet kernel, one of :data:`KERNEL_MODES`; default
+        rotlet (str): form of the rotlet kernel, one of
+            :data:`~bundling_pde.model.nonlocal_kernels.KERNEL_FORMS`; default
             from the scene's ``hydrodynamics_model`` (see :data:`MODEL_KERNELS`)
         stokeslet (str): form of the stokeslet kernel (``off`` if the scene has no
             bending coupling)
@@ -209,11 +216,8 @@ class NonlocalPDE(BundlingPDE):
         rot_default, stk_default = MODEL_KERNELS[model]
         rotlet = rot_default if rotlet is None else rotlet
         stokeslet = stk_default if stokeslet is None else stokeslet
-        for name, value in (("rotlet", rotlet), ("stokeslet", stokeslet)):
-            if value not in KERNEL_MODES:
-                raise ValueError(
-                    f"{name} must be one of {sorted(KERNEL_MODES)}, got {value!r}"
-                )
+        _form(rotlet, "rotlet")
+        _form(stokeslet, "stokeslet")
         if not scene.bending_coupling:
             stokeslet = "off"
         if int(order) != order or not 2 <= order <= 32:
@@ -225,53 +229,46 @@ class NonlocalPDE(BundlingPDE):
         self.order = int(order)
         self.max_panel = float(max_panel)
         self._gl = np.polynomial.legendre.leggauss(self.order)
+        # the pointwise terms of the local model kept here: the repulsion only
+        self._pointwise = tuple(t for t in self.terms if t is REPULSION)
+        self._pointwise_rate = chain(tuple(t.rate for t in self._pointwise))
+        self._pointwise_jacobian = chain(
+            tuple(t.jacobian for t in self._pointwise), jacobian=True
+        )
 
     # -- the pair integrals -------------------------------------------------------------
     def _pair_terms(self, pos, force, bu, *, jac: bool):
-        """Run the kernel over every ordered pair (i, j), i != j.
+        """Run the pair kernel over every ordered pair (i, j), i != j.
 
         Returns the hydrodynamic rate (N, 2, n) and, with `jac`, lists of blocks."""
         nf, _, n = pos.shape
-        s_grid = (np.arange(n) + 0.5) / n
+        s_grid = cell_centres(n)
         scene = self.scene
         rate = np.zeros_like(pos)
-        c_stk = 1.0 / (2.0 * math.log(1.0 / scene.eps_a))
-        rot_mode = KERNEL_MODES[self.rotlet]
-        stk_mode = KERNEL_MODES[self.stokeslet]
-        xg, wg = self._gl
         blocks = []
         for i in range(nf):
             for j in range(nf):
                 if i == j:
                     continue
+                # no rotlet of a still filament
+                rotlet = self.rotlet if bu[j] != 0 else "off"
+                kernel = pair_kernel(rotlet, self.stokeslet, jac)
+                arrays = _NO_JACOBIAN
                 if jac:
-                    jgi = np.zeros((n, 2, 2))
-                    jgj = np.zeros((2, n, 2, n))
-                    jw = np.zeros((2, n, 2, n))
-                else:
-                    jgi = np.zeros((1, 2, 2))
-                    jgj = jw = np.zeros((1, 1, 1, 1))
-                _pair_kernel(
+                    arrays = (np.zeros((n, 2, 2)), *np.zeros((2, 2, n, 2, n)))
+                kernel(
                     pos[i],
                     pos[j],
                     force[j],
                     s_grid,
-                    float(bu[j]),
-                    scene.eps_h,
-                    c_stk,
-                    rot_mode if bu[j] != 0 else 0,  # no rotlet of a still filament
-                    stk_mode,
-                    xg,
-                    wg,
+                    _coefficients(float(bu[j]), scene.eps_a, scene.eps_h),
+                    *self._gl,
                     self.max_panel / n,
-                    jac,
                     rate[i],
-                    jgi,
-                    jgj,
-                    jw,
+                    *arrays,
                 )
                 if jac:
-                    blocks.append((i, j, jgi, jgj, jw))
+                    blocks.append((i, j, *arrays))
         return rate, blocks
 
     def rate_array(self, data: np.ndarray, t: float = 0) -> np.ndarray:
@@ -285,18 +282,16 @@ class NonlocalPDE(BundlingPDE):
             bu = np.asarray(self.bundling_numbers(t), dtype=float)
             hydro, _ = self._pair_terms(pos, np.ascontiguousarray(-d4r), bu, jac=False)
             rate = rate + hydro
-            if self._rep_amp:
+            if self._pointwise:
                 rate = rate + self._repulsion(pos)
         return rate.reshape(data.shape)
 
     def _repulsion(self, pos: np.ndarray) -> np.ndarray:
-        from . import interactions as ia
-
-        a, b = self._pairs.T
-        delta = pos[a] - pos[b]
-        d2 = delta[:, 0] ** 2 + delta[:, 1] ** 2
-        force = ia.repulsion_factor(d2, self._rep_amp, self._rep_q)[:, None] * delta
-        return self._scatter(force, -force)
+        """The pointwise terms (the repulsion) on every filament, (N, 2, n)."""
+        args = self._pair_arguments(pos, np.zeros_like(pos), 0.0)
+        params = tuple(self.term_parameters(t) for t in self._pointwise)
+        ax, ay, bx, by = self._pointwise_rate(*args, params)
+        return self._scatter(np.stack([ax, ay], axis=1), np.stack([bx, by], axis=1))
 
     def hydrodynamic_rate(self, data: np.ndarray, t: float = 0) -> np.ndarray:
         """Only the rotlet and stokeslet terms (shape (N, 2, n)), for diagnostics."""
@@ -361,13 +356,11 @@ class NonlocalPDE(BundlingPDE):
                     # W (-D4) through the sparse transpose (dense BLAS is slow here)
                     w_d4 = d4t @ np.ascontiguousarray(jw[c, :, c2, :].T)
                     full[block(i, c, j, c2)] += jgj[c, :, c2, :] - w_d4.T
-        if self._rep_amp:
-            from . import interactions as ia
-
-            a, b = self._pairs.T
-            delta = pos[a] - pos[b]
-            d2 = delta[:, 0] ** 2 + delta[:, 1] ** 2
-            rep = ia.repulsion_derivative(delta, d2, self._rep_amp, self._rep_q)
+        if self._pointwise:
+            args = self._pair_arguments(pos, np.zeros_like(pos), 0.0)
+            params = tuple(self.term_parameters(t) for t in self._pointwise)
+            jac = np.broadcast_arrays(*self._pointwise_jacobian(*args, params))
+            rep = np.stack(jac[:4], axis=1).reshape(-1, 2, 2, n)  # of rate[a]
             for k, (pa, pb) in enumerate(self._pairs):
                 for c in range(2):
                     for c2 in range(2):
@@ -434,316 +427,3 @@ class NonlocalPDE(BundlingPDE):
         out["state_shift"] = float(np.abs(delta).max()) / disp
         out["tip_shift"] = float(np.abs(tips).max())
         return out
-
-
-@nb.njit(cache=True)
-def _lagrange6(sp, n, w):  # pragma: no cover - compiled
-    """First index m0 and weights w[0:6] of the degree-5 interpolant at `sp` from the
-    cell-centred values m0..m0+5."""
-    x = sp * n - 0.5
-    m0 = int(math.floor(x)) - 2
-    if m0 < 0:
-        m0 = 0
-    if m0 > n - 6:
-        m0 = n - 6
-    t = x - m0
-    for ll in range(6):
-        v = 1.0
-        for k in range(6):
-            if k != ll:
-                v *= (t - k) / (ll - k)
-        w[ll] = v
-    return m0
-
-
-@nb.njit(cache=True)
-def _pair_kernel(
-    pi,
-    pj,
-    fj,
-    s_grid,
-    bu,
-    eh,
-    c_stk,
-    rot_mode,
-    stk_mode,
-    xg,
-    wg,
-    max_len,
-    want_jac,
-    rate,
-    jgi,
-    jgj,
-    jw,
-):  # pragma: no cover - compiled
-    """Add the flow of filament j at the grid points of filament i to `rate` (2, n),
-    and with `want_jac` the derivatives: `jgi[k]` wrt r_i(s_k), `jgj[c, k, c2, m]` wrt
-    r_j[c2, m] (geometry) and `jw[c, k, c2, m]` wrt F_j[c2, m]."""
-    n = s_grid.shape[0]
-    e2 = eh * eh
-    bfac = bu * e2 / 2.0
-    cw = np.empty(6)
-    order = xg.shape[0]
-    # panel end points, reused per target
-    size = int(2.0 / max_len) + 256
-    lo = np.empty(size)
-    hi = np.empty(size)
-    for k in range(n):
-        s = s_grid[k]
-        u = 1.0 - s
-        d0x = pi[0, k] - pj[0, k]
-        d0y = pi[1, k] - pj[1, k]
-        dd0 = d0x * d0x + d0y * d0y
-        a = eh * math.sqrt(dd0)
-        a2 = a * a
-        f0x = fj[0, k]
-        f0y = fj[1, k]
-        # finite-length straight-line integrals and their a-derivatives
-        gu = u / math.sqrt(u * u + a2)
-        gs = s / math.sqrt(s * s + a2)
-        s3f = (gu + gs) / a2
-        hu = u / (u * u + a2) ** 1.5
-        hs = s / (s * s + a2) ** 1.5
-        ds3f = -2.0 * s3f / a - (hu + hs) / a
-        # ---- rotlet straight part
-        if rot_mode > 0:
-            if rot_mode == 1:
-                s3 = 2.0 / a2
-                ds3 = -4.0 / (a2 * a)
-            else:
-                s3 = s3f
-                ds3 = ds3f
-            jdx = -d0y
-            jdy = d0x
-            rate[0, k] += bfac * s3 * jdx
-            rate[1, k] += bfac * s3 * jdy
-            if want_jac:
-                # M = B [S3 J + dS3 (J d0)(e2 d0^T)/a]
-                g = bfac * ds3 * e2 / a
-                m00 = g * jdx * d0x
-                m01 = -bfac * s3 + g * jdx * d0y
-                m10 = bfac * s3 + g * jdy * d0x
-                m11 = g * jdy * d0y
-                jgi[k, 0, 0] += m00
-                jgi[k, 0, 1] += m01
-                jgi[k, 1, 0] += m10
-                jgi[k, 1, 1] += m11
-                jgj[0, k, 0, k] -= m00
-                jgj[0, k, 1, k] -= m01
-                jgj[1, k, 0, k] -= m10
-                jgj[1, k, 1, k] -= m11
-        # ---- stokeslet straight part
-        if stk_mode > 0:
-            if stk_mode == 1:
-                s1 = -2.0 * math.log(a)
-                ds1 = -2.0 / a
-                s3d = 0.0
-                ds3d = 0.0
-            else:
-                s1 = math.asinh(u / a) + math.asinh(s / a)
-                ds1 = -a * s3f
-                s3d = s3f
-                ds3d = ds3f
-            dotf = d0x * f0x + d0y * f0y
-            rate[0, k] += c_stk * (s1 * f0x + e2 * s3d * d0x * dotf)
-            rate[1, k] += c_stk * (s1 * f0y + e2 * s3d * d0y * dotf)
-            if want_jac:
-                # wrt d0: C[F0 dS1 e2 d0^T/a + e2 S3 ((d0.F0) I + d0 F0^T)
-                #          + e2 d0 (d0.F0) dS3 e2 d0^T / a]
-                q1 = c_stk * ds1 * e2 / a
-                q2 = c_stk * e2 * s3d
-                q3 = c_stk * e2 * dotf * ds3d * e2 / a
-                n00 = q1 * f0x * d0x + q2 * (dotf + d0x * f0x) + q3 * d0x * d0x
-                n01 = q1 * f0x * d0y + q2 * (d0x * f0y) + q3 * d0x * d0y
-                n10 = q1 * f0y * d0x + q2 * (d0y * f0x) + q3 * d0y * d0x
-                n11 = q1 * f0y * d0y + q2 * (dotf + d0y * f0y) + q3 * d0y * d0y
-                jgi[k, 0, 0] += n00
-                jgi[k, 0, 1] += n01
-                jgi[k, 1, 0] += n10
-                jgi[k, 1, 1] += n11
-                jgj[0, k, 0, k] -= n00
-                jgj[0, k, 1, k] -= n01
-                jgj[1, k, 0, k] -= n10
-                jgj[1, k, 1, k] -= n11
-                # wrt F0: C [S1 I + e2 S3 d0 d0^T]
-                jw[0, k, 0, k] += c_stk * (s1 + e2 * s3d * d0x * d0x)
-                jw[0, k, 1, k] += c_stk * e2 * s3d * d0x * d0y
-                jw[1, k, 0, k] += c_stk * e2 * s3d * d0y * d0x
-                jw[1, k, 1, k] += c_stk * (s1 + e2 * s3d * d0y * d0y)
-        rot_nl = rot_mode == 3
-        stk_nl = stk_mode == 3
-        if not (rot_nl or stk_nl):
-            continue
-        # ---- panels graded toward s: central |D| <= a/2, then length = distance
-        npan = 0
-        c0 = min(0.5 * a, 0.5 * max_len)
-        lo[npan] = max(0.0, s - c0)
-        hi[npan] = min(1.0, s + c0)
-        npan += 1
-        start = s + c0
-        while start < 1.0:
-            length = min(start - s, max_len)
-            end = min(start + length, 1.0)
-            lo[npan] = start
-            hi[npan] = end
-            npan += 1
-            start = end
-        start = s - c0
-        while start > 0.0:
-            length = min(s - start, max_len)
-            end = max(start - length, 0.0)
-            lo[npan] = end
-            hi[npan] = start
-            npan += 1
-            start = end
-        for p in range(npan):
-            half = 0.5 * (hi[p] - lo[p])
-            if half <= 0.0:
-                continue
-            mid = 0.5 * (hi[p] + lo[p])
-            for q in range(order):
-                sp = mid + half * xg[q]
-                wq = half * wg[q]
-                m0 = _lagrange6(sp, n, cw)
-                qx = 0.0
-                qy = 0.0
-                gx = 0.0
-                gy = 0.0
-                for ll in range(6):
-                    qx += cw[ll] * pj[0, m0 + ll]
-                    qy += cw[ll] * pj[1, m0 + ll]
-                    gx += cw[ll] * fj[0, m0 + ll]
-                    gy += cw[ll] * fj[1, m0 + ll]
-                dx = pi[0, k] - qx
-                dy = pi[1, k] - qy
-                dl = s - sp
-                r2 = dl * dl + e2 * (dx * dx + dy * dy)
-                r0s = dl * dl + a2
-                ir = 1.0 / math.sqrt(r2)
-                ir3 = ir * ir * ir
-                ir0 = 1.0 / math.sqrt(r0s)
-                ir03 = ir0 * ir0 * ir0
-                # geometry derivative of the node (M), and of the subtracted part (M0)
-                mm00 = 0.0
-                mm01 = 0.0
-                mm10 = 0.0
-                mm11 = 0.0
-                z00 = 0.0
-                z01 = 0.0
-                z10 = 0.0
-                z11 = 0.0
-                if rot_nl:
-                    rate[0, k] += wq * bfac * (-dy * ir3 + d0y * ir03)
-                    rate[1, k] += wq * bfac * (dx * ir3 - d0x * ir03)
-                    if want_jac:
-                        # M(d) = J/R^3 - 3 e2 (J d) d^T / R^5
-                        ir5 = ir3 * ir * ir
-                        ir05 = ir03 * ir0 * ir0
-                        g = wq * bfac
-                        t5 = 3.0 * e2 * ir5
-                        mm00 += g * (t5 * dy * dx)
-                        mm01 += g * (-ir3 + t5 * dy * dy)
-                        mm10 += g * (ir3 - t5 * dx * dx)
-                        mm11 += g * (-t5 * dx * dy)
-                        t05 = 3.0 * e2 * ir05
-                        z00 += g * (t05 * d0y * d0x)
-                        z01 += g * (-ir03 + t05 * d0y * d0y)
-                        z10 += g * (ir03 - t05 * d0x * d0x)
-                        z11 += g * (-t05 * d0x * d0y)
-                if stk_nl:
-                    dg = dx * gx + dy * gy
-                    d0f = d0x * f0x + d0y * f0y
-                    rate[0, k] += (
-                        wq
-                        * c_stk
-                        * (
-                            gx * ir
-                            + e2 * dx * dg * ir3
-                            - f0x * ir0
-                            - e2 * d0x * d0f * ir03
-                        )
-                    )
-                    rate[1, k] += (
-                        wq
-                        * c_stk
-                        * (
-                            gy * ir
-                            + e2 * dy * dg * ir3
-                            - f0y * ir0
-                            - e2 * d0y * d0f * ir03
-                        )
-                    )
-                    if want_jac:
-                        # N(d, G) = -e2 G d^T/R^3 + e2 ((d.G) I + d G^T)/R^3
-                        #           - 3 e2^2 d (d.G) d^T / R^5
-                        g = wq * c_stk
-                        ir5 = ir3 * ir * ir
-                        ir05 = ir03 * ir0 * ir0
-                        t5 = 3.0 * e2 * e2 * dg * ir5
-                        mm00 += g * (
-                            -e2 * gx * dx * ir3
-                            + e2 * (dg + dx * gx) * ir3
-                            - t5 * dx * dx
-                        )
-                        mm01 += g * (
-                            -e2 * gx * dy * ir3 + e2 * (dx * gy) * ir3 - t5 * dx * dy
-                        )
-                        mm10 += g * (
-                            -e2 * gy * dx * ir3 + e2 * (dy * gx) * ir3 - t5 * dy * dx
-                        )
-                        mm11 += g * (
-                            -e2 * gy * dy * ir3
-                            + e2 * (dg + dy * gy) * ir3
-                            - t5 * dy * dy
-                        )
-                        t05 = 3.0 * e2 * e2 * d0f * ir05
-                        z00 += g * (
-                            -e2 * f0x * d0x * ir03
-                            + e2 * (d0f + d0x * f0x) * ir03
-                            - t05 * d0x * d0x
-                        )
-                        z01 += g * (
-                            -e2 * f0x * d0y * ir03
-                            + e2 * (d0x * f0y) * ir03
-                            - t05 * d0x * d0y
-                        )
-                        z10 += g * (
-                            -e2 * f0y * d0x * ir03
-                            + e2 * (d0y * f0x) * ir03
-                            - t05 * d0y * d0x
-                        )
-                        z11 += g * (
-                            -e2 * f0y * d0y * ir03
-                            + e2 * (d0f + d0y * f0y) * ir03
-                            - t05 * d0y * d0y
-                        )
-                        # wrt F: T(d) c_m at the stencil, -T0 at k
-                        t00 = g * (ir + e2 * dx * dx * ir3)
-                        t01 = g * (e2 * dx * dy * ir3)
-                        t11 = g * (ir + e2 * dy * dy * ir3)
-                        for ll in range(6):
-                            m = m0 + ll
-                            jw[0, k, 0, m] += t00 * cw[ll]
-                            jw[0, k, 1, m] += t01 * cw[ll]
-                            jw[1, k, 0, m] += t01 * cw[ll]
-                            jw[1, k, 1, m] += t11 * cw[ll]
-                        jw[0, k, 0, k] -= g * (ir0 + e2 * d0x * d0x * ir03)
-                        jw[0, k, 1, k] -= g * (e2 * d0x * d0y * ir03)
-                        jw[1, k, 0, k] -= g * (e2 * d0x * d0y * ir03)
-                        jw[1, k, 1, k] -= g * (ir0 + e2 * d0y * d0y * ir03)
-                if want_jac:
-                    # d = r_i(s_k) - sum c r_j ; d0 = r_i(s_k) - r_j(s_k)
-                    jgi[k, 0, 0] += mm00 - z00
-                    jgi[k, 0, 1] += mm01 - z01
-                    jgi[k, 1, 0] += mm10 - z10
-                    jgi[k, 1, 1] += mm11 - z11
-                    for ll in range(6):
-                        m = m0 + ll
-                        jgj[0, k, 0, m] -= mm00 * cw[ll]
-                        jgj[0, k, 1, m] -= mm01 * cw[ll]
-                        jgj[1, k, 0, m] -= mm10 * cw[ll]
-                        jgj[1, k, 1, m] -= mm11 * cw[ll]
-                    jgj[0, k, 0, k] += z00
-                    jgj[0, k, 1, k] += z01
-                    jgj[1, k, 0, k] += z10
-                    jgj[1, k, 1, k] += z11
