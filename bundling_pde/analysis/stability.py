@@ -26,11 +26,13 @@ past the fold.
 
 with the matrix :math:`\mathsf A` of Eq. ``eq:linear`` (the derivative of the
 coefficient times :math:`\partial_s^4 \mathbf r_b`, plus the derivative of the
-rotlet). The paper prints :math:`K = 2/3 - \ln(2\sqrt{x_b^2+y_b^2})/\ln\epsilon_a`,
+rotlet): the Jacobians of the ring terms of :mod:`bundling_pde.model.terms` with the
+centre as partner, the same functions the PDEs call. The paper prints :math:`K = 2/3 - \ln(2\sqrt{x_b^2+y_b^2})/\ln\epsilon_a`,
 which is this general form at :math:`\epsilon_h = 0.1, \epsilon_a = 10^{-3}`. It is
 discretised with **fourth-order** finite differences (:func:`fourth_order_d4`: the
 seven-point central stencil on nodes :math:`s_i = i h`, ghost values from the degree-7
-polynomial through six nodes and the two end conditions), clamped at :math:`s = 0`,
+polynomial through six nodes and the two end conditions, by the ghost closure of
+:mod:`bundling_pde.model.operators`), clamped at :math:`s = 0`,
 free at :math:`s = 1`; the repulsion is left out, as in the paper (it is below
 :math:`10^{-6}` at these distances). The same operator at a numerical steady state
 is the Jacobian of :class:`~bundling_pde.model.ring.RingPDE` (second order,
@@ -63,9 +65,10 @@ import numpy as np
 from numpy.polynomial import Polynomial
 from scipy import sparse
 
-from ..model.interactions import stokeslet_coefficient
-from ..model.operators import cell_centres
+from ..model.operators import cell_centres, fourth_difference_matrix
+from ..model.ring import beta_n
 from ..model.scene import DEFAULT_EPS_A, DEFAULT_EPS_H, Scene
+from ..model.terms import RING_STOKESLET, ROTLET, chain
 from .asymptotics import small_bu_x1_polynomial, small_bu_y2_polynomial
 from .continuation import BundlingFamily, leading_eigenvalues
 
@@ -90,35 +93,11 @@ def fourth_order_d4(n: int) -> tuple[np.ndarray, np.ndarray]:
         raise ValueError(f"n must be an integer >= 12, got {n}")
     n = int(n)
     h = 1.0 / n
-    # extended vector: indices -3..n+3 -> positions 0..n+6; unknowns are 1..n
-    ext = np.zeros((n + 7, n))
-    ext[4 : n + 4] = np.eye(n)  # node i (1..n) at position i + 3
-    k = np.arange(8)
-    # clamped end: conditions u(0) = 0, u'(0) = 0, nodes 1..6 (scaled monomials)
-    vand = np.array(
-        [np.where(k == 0, 1.0, 0.0), np.where(k == 1, 1.0, 0.0)]
-        + [float(i) ** k for i in range(1, 7)]
-    )
-    inv = np.linalg.inv(vand)
-    for g in (1, 2, 3):  # ghost at s = -g h, position 3 - g
-        w = (float(-g) ** k) @ inv
-        ext[3 - g, 0:6] = w[2:]
-    # node 0 (u = 0) at position 3 stays zero
-    # free end: u''(1) = 0, u'''(1) = 0, nodes n, n-1, ..., n-5 at offsets 0..-5
-    vand = np.array(
-        [np.where(k == 2, 2.0, 0.0), np.where(k == 3, 6.0, 0.0)]
-        + [float(-j) ** k for j in range(6)]
-    )
-    inv = np.linalg.inv(vand)
-    for g in (1, 2, 3):  # ghost at s = 1 + g h, position n + 3 + g
-        w = (float(g) ** k) @ inv
-        ext[n + 3 + g, [n - 1 - j for j in range(6)]] = w[2:]
+    s = np.arange(1, n + 1) * h
     stencil = np.array([-1.0, 12.0, -39.0, 56.0, -39.0, 12.0, -1.0]) / (6 * h**4)
-    d4 = np.zeros((n, n))
-    for i in range(1, n + 1):
-        pos = i + 3
-        d4[i - 1] = stencil @ ext[pos - 3 : pos + 4]
-    return np.arange(1, n + 1) * h, d4
+    # the ghost closure of the cell-centred operator, on the nodes: the node s = 0
+    # (u = 0) is the nearest clamped-end ghost
+    return s, fourth_difference_matrix(s, stencil, 6)
 
 
 def critical_point(s: np.ndarray, x: np.ndarray, y: np.ndarray):
@@ -282,13 +261,15 @@ def linear_operator(
         x_b, y_b, x_b4, y_b4: base state and its fourth derivatives at the nodes
         d4 (:class:`numpy.ndarray`): the discrete :math:`\partial_s^4`
     """
-    rho2 = x_b**2 + y_b**2
+    # the Jacobian of the ring terms of the pair (model.terms), the partner being
+    # the centre: rotlet (N - 1) Bu / 2 = Bu / 2, stokeslet with beta_2 = -ln 2
     ln_a = math.log(eps_a)
-    coeff = 1 - stokeslet_coefficient(4 * rho2, eps_a, eps_h)  # pair distance 2 |r|
-    a11 = x_b * x_b4 / (ln_a * rho2) + bu * x_b * y_b / rho2**2
-    a12 = y_b * x_b4 / (ln_a * rho2) + bu * (y_b**2 - x_b**2) / (2 * rho2**2)
-    a21 = x_b * y_b4 / (ln_a * rho2) + bu * (y_b**2 - x_b**2) / (2 * rho2**2)
-    a22 = y_b * y_b4 / (ln_a * rho2) - bu * x_b * y_b / rho2**2
+    p = (ln_a, math.log(eps_h), beta_n(2) / ln_a)
+    rho2 = x_b**2 + y_b**2
+    args = (x_b, y_b, rho2, bu / 2, bu / 2, x_b4, y_b4, x_b4, y_b4)
+    terms = chain((ROTLET.jacobian, RING_STOKESLET.jacobian), jacobian=True)
+    a11, a12, a21, a22 = np.broadcast_arrays(*terms(*args, ((), p))[:4])
+    coeff = 1 - RING_STOKESLET.bending_weight(rho2, p)
     bend = -coeff[:, None] * d4
     return np.block(
         [

@@ -152,11 +152,6 @@ class BundlingPDE(FilamentPDE):
         rate = self._scatter(on_a, on_b) - d4r
         return rate.reshape(data.shape)
 
-    def _coupling(self, d2: np.ndarray) -> np.ndarray:
-        """Stokeslet coefficient of :mod:`bundling_pde.model.interactions` for squared
-        distances `d2`."""
-        return ia.stokeslet_coefficient(d2, self.scene.eps_a, self.scene.eps_h)
-
     def _scatter(self, on_a: np.ndarray, on_b: np.ndarray) -> np.ndarray:
         """Sum pair terms (P, ...) onto the filaments: (N, ...)."""
         shape = on_a.shape[1:]

@@ -47,34 +47,79 @@ def cell_centres(n: int) -> np.ndarray:
     return (np.arange(n) + 0.5) / n
 
 
-def _ghost_weights(n: int, side: str, npts: int) -> tuple[np.ndarray, np.ndarray]:
-    """Weights expressing the two ghost values of one end by nearby unknowns.
+def _ghost_weights(
+    n: int,
+    side: str,
+    npts: int,
+    *,
+    s: np.ndarray | None = None,
+    s_ghost: np.ndarray | None = None,
+) -> tuple[np.ndarray, np.ndarray]:
+    """Weights expressing the ghost values of one end by nearby unknowns: the values
+    at `s_ghost` of the polynomial of degree ``npts + 1`` through the `npts` unknowns
+    nearest the end that meets the end's two conditions. This is the one place the
+    clamped-free closure is written.
+
+    Args:
+        n (int): number of unknowns
+        side (str): ``"clamped"`` (s = 0) or ``"free"`` (s = 1)
+        npts (int): unknowns used
+        s (:class:`numpy.ndarray`, optional): the unknowns' positions, uniformly
+            spaced; default the cell centres
+        s_ghost (:class:`numpy.ndarray`, optional): the ghosts' positions, nearest
+            first; default the two cell-centred ghosts
 
     Returns:
         (idx, W): `idx` are the unknowns used; row k of `W` gives ghost k (nearest
         first) as ``W[k, 0] * u_end + W[k, 1:] @ u[idx]`` where `u_end` is the clamped
         value (its weight is zero at the free end).
     """
-    h = 1.0 / n
-    s = cell_centres(n)
+    h = 1.0 / n if s is None else float(s[1] - s[0])
+    s = cell_centres(n) if s is None else s
     m = npts + 2  # polynomial degree + 1
     k = np.arange(m)
     if side == "clamped":
         s_end, idx = 0.0, np.arange(npts)
-        s_ghost = np.array([-0.5 * h, -1.5 * h])
+        default = np.array([-0.5 * h, -1.5 * h])
         cond = [np.where(k == 0, 1.0, 0.0), np.where(k == 1, 1.0, 0.0)]
     else:
         s_end, idx = 1.0, n - 1 - np.arange(npts)
-        s_ghost = np.array([1 + 0.5 * h, 1 + 1.5 * h])
+        default = np.array([1 + 0.5 * h, 1 + 1.5 * h])
         cond = [np.where(k == 2, 2.0, 0.0), np.where(k == 3, 6.0, 0.0)]
+    s_ghost = default if s_ghost is None else s_ghost
     # scaled monomials ((s - s_end)/h)^k keep the system well conditioned; the
     # derivative conditions have zero right-hand sides, so their 1/h^p drops out
     vand = np.array(cond + [((s[i] - s_end) / h) ** k for i in idx])
     ext = np.array([((g - s_end) / h) ** k for g in s_ghost])
     weights = ext @ np.linalg.inv(vand)
     # columns of `weights`: [condition 0, condition 1, u[idx]...]
-    w_end = weights[:, 0] if side == "clamped" else np.zeros(2)
+    w_end = weights[:, 0] if side == "clamped" else np.zeros(len(s_ghost))
     return idx, np.c_[w_end, weights[:, 2:]]
+
+
+def fourth_difference_matrix(
+    s: np.ndarray, stencil: np.ndarray, npts: int
+) -> np.ndarray:
+    r"""Dense :math:`\partial_s^4` of any central stencil with the clamped-free
+    ghost closure of :func:`_ghost_weights`, on the displacement from the clamped
+    value (used for other discretisations than the cell-centred one, e.g. the
+    fourth-order operator of :mod:`bundling_pde.analysis.stability`).
+
+    Args:
+        s (:class:`numpy.ndarray`): the n unknowns' positions, uniformly spaced
+        stencil (:class:`numpy.ndarray`): the 2m + 1 weights, divided by h^4
+        npts (int): unknowns each ghost polynomial passes through
+    """
+    n, m = len(s), len(stencil) // 2
+    h = float(s[1] - s[0])
+    ext = np.zeros((n + 2 * m, n))
+    ext[m : m + n] = np.eye(n)
+    offsets = h * np.arange(1, m + 1)
+    idx, w = _ghost_weights(n, "clamped", npts, s=s, s_ghost=s[0] - offsets)
+    ext[m - 1 - np.arange(m)[:, None], idx[None, :]] = w[:, 1:]
+    idx, w = _ghost_weights(n, "free", npts, s=s, s_ghost=s[-1] + offsets)
+    ext[m + n + np.arange(m)[:, None], idx[None, :]] = w[:, 1:]
+    return np.array([stencil @ ext[i : i + 2 * m + 1] for i in range(n)])
 
 
 @dataclass(frozen=True)
