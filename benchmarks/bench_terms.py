@@ -8,7 +8,8 @@ commit, e.g. the parent of the terms refactor)::
         bundling_pde_old | xargs sed -i 's/\\bbundling_pde\\b\\([.: ]\\)/bundling_pde_old\\1/g'
     python benchmarks/bench_terms.py --old /tmp/old
 
-Timed, old and new alternately (best of the repeats, compilation not counted):
+Timed in batches, old and new alternating (the best batch of each; compilation not
+counted; 10 x repeats batches of the kernel calls, repeats of the runs):
 
 * one compiled rate (``make_evolution_rate(state, "numba")``), one numpy rate
   (``rate_array``) and one Jacobian, n = 128: the pair in full, the pair reduced to
@@ -43,20 +44,17 @@ def _modules(name):
     return run, scene.Scene
 
 
-def _best(fn, calls, repeats):
-    best = float("inf")
-    for _ in range(repeats):
-        start = time.perf_counter()
-        for _ in range(calls):
-            fn()
-        best = min(best, (time.perf_counter() - start) / calls)
-    return best
+def _batch(fn, calls):
+    start = time.perf_counter()
+    for _ in range(calls):
+        fn()
+    return (time.perf_counter() - start) / calls
 
 
-def kernel_timings(name, repeats):
-    """Per-call wall times (s) of the rate paths of every case."""
+def kernel_calls(name):
+    """(key, callable, calls per batch) of the rate paths of every case."""
     run, scene_cls = _modules(name)
-    out = {}
+    out = []
     for case, (factory, args, reduce) in CASES.items():
         eq = run.make_pde(getattr(scene_cls, factory)(*args), reduce=reduce)
         state = eq.get_initial_state(128)
@@ -64,46 +62,58 @@ def kernel_timings(name, repeats):
             state.data.shape
         )
         rate = eq.make_evolution_rate(state, "numba")
-        rate(data, 0.0)
-        eq.jacobian(data)
-        out[case, "compiled rate"] = _best(
-            lambda r=rate, d=data: r(d, 0.0), 2000, repeats
-        )
-        out[case, "numpy rate"] = _best(
-            lambda e=eq, d=data: e.rate_array(d), 200, repeats
-        )
-        out[case, "Jacobian"] = _best(lambda e=eq, d=data: e.jacobian(d), 100, repeats)
-    return out
-
-
-def run_timings(name, repeats):
-    """Wall times (s) of the runs to fixed model times, and the nonlocal paths."""
-    run, scene_cls = _modules(name)
+        out += [
+            ((case, "compiled rate"), lambda r=rate, d=data: r(d, 0.0), 200),
+            ((case, "numpy rate"), lambda e=eq, d=data: e.rate_array(d), 20),
+            ((case, "Jacobian"), lambda e=eq, d=data: e.jacobian(d), 10),
+        ]
     nonlocal_scene = scene_cls.two_filaments(2.0, hydrodynamics_model="nonlocal")
     eq = run.make_pde(nonlocal_scene)
     data = np.array(eq.get_initial_state(128).data) + 0.01
-    eq.jacobian(data)
-    out = {
-        ("nonlocal pair", "rate"): _best(lambda: eq.rate_array(data), 5, repeats),
-        ("nonlocal pair", "Jacobian"): _best(lambda: eq.jacobian(data), 3, repeats),
-    }
+    out += [
+        (("nonlocal pair", "rate"), lambda: eq.rate_array(data), 1),
+        (("nonlocal pair", "Jacobian"), lambda: eq.jacobian(data), 1),
+    ]
+    return out
+
+
+def run_calls(name):
+    """(key, callable, 1) of the runs to fixed model times (n = 128, in full)."""
+    run, scene_cls = _modules(name)
     runs = {
-        ("nonlocal pair", "to t = 0.02"): (nonlocal_scene, 0.02),
+        ("nonlocal pair", "to t = 0.02"): (
+            scene_cls.two_filaments(2.0, hydrodynamics_model="nonlocal"),
+            0.02,
+        ),
         ("local pair Bu = 30, full", "to t = 0.5"): (
             scene_cls.two_filaments(30.0),
             0.5,
         ),
     }
-    for key, (scene, t_end) in runs.items():
-        run.solve_scene(scene, t_end, grid_points=128, reduce=False, interval=t_end)
-        out[key] = _best(
+    return [
+        (
+            key,
             lambda s=scene, t=t_end: run.solve_scene(
                 s, t, grid_points=128, reduce=False, interval=t
             ),
             1,
-            repeats,
         )
-    return out
+        for key, (scene, t_end) in runs.items()
+    ]
+
+
+def race(make, repeats):
+    """Best per-call wall time of old and new, batches alternating."""
+    old, new = make("bundling_pde_old"), make("bundling_pde")
+    best = {}
+    for (key, fn_old, calls), (_, fn_new, _) in zip(old, new, strict=True):
+        fn_old(), fn_new()  # warm-up: compile
+        walls = [float("inf"), float("inf")]
+        for _ in range(repeats):
+            for k, fn in enumerate((fn_old, fn_new)):
+                walls[k] = min(walls[k], _batch(fn, calls))
+        best[key] = walls
+    return best
 
 
 START = """
@@ -139,14 +149,12 @@ def main():
     parser.add_argument("--repeats", type=int, default=5)
     args = parser.parse_args()
     sys.path.insert(0, args.old)
-    new, old = {}, {}
-    for part in (kernel_timings, run_timings):
-        for _ in range(2):  # alternate, so that load changes hit both
-            for name, best in (("bundling_pde_old", old), ("bundling_pde", new)):
-                for key, wall in part(name, max(1, args.repeats // 2)).items():
-                    best[key] = min(wall, best.get(key, float("inf")))
-    old.update(start_up("bundling_pde_old", args.old, args.repeats))
-    new.update(start_up("bundling_pde", ".", args.repeats))
+    best = race(kernel_calls, 10 * args.repeats)
+    best.update(race(run_calls, args.repeats))
+    for key, wall in start_up("bundling_pde_old", args.old, args.repeats).items():
+        best[key] = [wall, start_up("bundling_pde", ".", args.repeats)[key]]
+    old = {key: walls[0] for key, walls in best.items()}
+    new = {key: walls[1] for key, walls in best.items()}
     print(f"{'case':28s} {'path':22s} {'old':>11s} {'new':>11s} {'new/old':>8s}")
     for key in new:
         print(

@@ -231,7 +231,7 @@ def _sequence(parts: tuple) -> callable:
 # 1/R and 1/R^3; target = (d0x, d0y, f0x, f0y, ir0, ir03): the same, frozen at s_k
 
 
-@register_jitable
+@register_jitable(inline="always")
 def rotlet_node(k, wq, m0, cw, node, target, coef, jw):  # pragma: no cover - compiled
     """Rotlet remainder at one node: :math:`K_M - K_M^0` times the weight."""
     dx, dy, _, _, _, ir3 = node
@@ -240,7 +240,7 @@ def rotlet_node(k, wq, m0, cw, node, target, coef, jw):  # pragma: no cover - co
     return g * (-dy * ir3 + d0y * ir03), g * (dx * ir3 - d0x * ir03)
 
 
-@register_jitable
+@register_jitable(inline="always")
 def rotlet_node_jacobian(k, wq, m0, cw, node, target, coef, jw):  # pragma: no cover
     r""":math:`\mathsf M(\mathbf d) = \mathsf J/R^3 - 3 \epsilon_h^2 (\mathsf J
     \mathbf d) \mathbf d^\top / R^5` at the node, and :math:`\mathsf M` at
@@ -263,7 +263,7 @@ def rotlet_node_jacobian(k, wq, m0, cw, node, target, coef, jw):  # pragma: no c
     )
 
 
-@register_jitable
+@register_jitable(inline="always")
 def stokeslet_node(k, wq, m0, cw, node, target, coef, jw):  # pragma: no cover
     """Stokeslet remainder at one node: :math:`K_F - K_F^0` times the weight."""
     dx, dy, gx, gy, ir, ir3 = node
@@ -278,7 +278,7 @@ def stokeslet_node(k, wq, m0, cw, node, target, coef, jw):  # pragma: no cover
     )
 
 
-@register_jitable
+@register_jitable(inline="always")
 def _stokeslet_geometry_block(e2, dx, dy, gx, gy, ir, ir3):  # pragma: no cover
     r""":math:`\mathsf N(\mathbf d, \mathbf G) = -\epsilon_h^2 \mathbf G \mathbf
     d^\top/R^3 + \epsilon_h^2 ((\mathbf d \cdot \mathbf G) \mathsf I + \mathbf d
@@ -294,7 +294,7 @@ def _stokeslet_geometry_block(e2, dx, dy, gx, gy, ir, ir3):  # pragma: no cover
     )
 
 
-@register_jitable
+@register_jitable(inline="always")
 def stokeslet_node_jacobian(k, wq, m0, cw, node, target, coef, jw):  # pragma: no cover
     """Geometry derivatives of :func:`stokeslet_node`; the derivatives with respect
     to the force density go straight into `jw`: the node's tensor times the
@@ -349,12 +349,12 @@ def _node_sum(parts: tuple, width: int) -> callable:
     return both
 
 
-@register_jitable
+@register_jitable(inline="always")
 def _add2(u, v):  # pragma: no cover - compiled
     return u[0] + v[0], u[1] + v[1]
 
 
-@register_jitable
+@register_jitable(inline="always")
 def _add8(u, v):  # pragma: no cover - compiled
     return (
         u[0] + v[0], u[1] + v[1], u[2] + v[2], u[3] + v[3],
@@ -362,12 +362,12 @@ def _add8(u, v):  # pragma: no cover - compiled
     )  # fmt: skip
 
 
-@register_jitable
+@register_jitable(inline="always")
 def _no_node_jacobian(k, wq, m0, cw, node, target, coef, jw):  # pragma: no cover
     return 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0
 
 
-@register_jitable
+@register_jitable(inline="always")
 def _scatter_node(k, m0, cw, j, jgi, jgj):  # pragma: no cover - compiled
     """Add a node's geometry blocks: :math:`\\mathbf d = \\mathbf r_i(s_k) - \\sum_l
     c_l \\mathbf r_j(s_{m_0+l})`, :math:`\\mathbf d_0 = \\mathbf r_i(s_k) -
@@ -382,7 +382,7 @@ def _scatter_node(k, m0, cw, j, jgi, jgj):  # pragma: no cover - compiled
             jgj[c, k, c2, k] += z
 
 
-@register_jitable
+@register_jitable(inline="always")
 def _no_scatter(k, m0, cw, j, jgi, jgj):  # pragma: no cover - compiled
     pass
 
@@ -437,7 +437,7 @@ def graded_panels(s, a, max_len, lo, hi):  # pragma: no cover - compiled
     return npan
 
 
-@register_jitable
+@register_jitable(inline="always")
 def _node_geometry(pi, pj, fj, k, s, sp, cw, m0, e2, a2):  # pragma: no cover
     """The node and target tuples of the node parts at the node `sp`."""
     qx = qy = gx = gy = 0.0

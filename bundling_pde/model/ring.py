@@ -48,7 +48,6 @@ from .terms import (
     PairTerm,
     chain,
     fourth_difference,
-    fourth_difference_at,
 )
 
 _BLOCKS = ((0, 0), (0, 1), (1, 0), (1, 1))
@@ -183,7 +182,7 @@ class RingPDE(FilamentPDE):
     def _kernel_args(self, n: int) -> tuple:
         return (
             clamped_free_operators(n).d4_bands,
-            self._base[0].copy(),
+            self._base,
             self._rotlet_factor,
             self._params,
         )
@@ -242,9 +241,10 @@ def ring_rate_kernel(terms: tuple[PairTerm, ...]):
     @nb.njit(cache=True)
     def kernel(data, out, bu, bands, base, rotlet_factor, params):  # pragma: no cover
         rotlet = rotlet_factor * bu[0]
+        fourth_difference(bands, data, base, out)
         for i in range(data.shape[1]):
-            fx = fourth_difference_at(bands, data[0], base[0], i)
-            fy = fourth_difference_at(bands, data[1], base[1], i)
+            fx = out[0, i]
+            fy = out[1, i]
             x = data[0, i]
             y = data[1, i]
             vx, vy, _, _ = add_terms(

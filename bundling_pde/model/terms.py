@@ -63,30 +63,23 @@ from numba.extending import register_jitable
 # -- bending ----------------------------------------------------------------------------
 
 
-@register_jitable
-def fourth_difference_at(bands, u, u_end, i):  # pragma: no cover - compiled
-    r""":math:`(\partial_s^4 u)_i` of the clamped-free fourth difference from its seven
-    bands (row i, column k the coefficient of :math:`u_{i+k-3}`), on the displacement
-    from the clamped value `u_end`."""
-    n = u.shape[0]
-    acc = 0.0
-    for k in range(7):
-        j = i + k - 3
-        if 0 <= j < n:
-            acc += bands[i, k] * (u[j] - u_end)
-    return acc
-
-
 @nb.njit(cache=True)
 def fourth_difference(bands, data, bases, out):  # pragma: no cover - compiled
     r"""Bending: :math:`\partial_s^4` of every row of `data` (rows x1, y1, x2, ...)
-    into `out`, clamped at ``bases[row // 2, row % 2]``. The Jacobian of
-    :math:`-\partial_s^4` is minus the operator ``clamped_free_operators(n).d4``."""
+    into `out` by the clamped-free fourth difference from its seven bands (row i,
+    column k the coefficient of :math:`u_{i+k-3}`), on the displacement from the
+    clamped value ``bases[row // 2, row % 2]``. The Jacobian of :math:`-\partial_s^4`
+    is minus the operator ``clamped_free_operators(n).d4``."""
     nrow, n = data.shape
     for r in range(nrow):
         base = bases[r // 2, r % 2]
         for i in range(n):
-            out[r, i] = fourth_difference_at(bands, data[r], base, i)
+            acc = 0.0
+            for k in range(7):
+                j = i + k - 3
+                if 0 <= j < n:
+                    acc += bands[i, k] * (data[r, j] - base)
+            out[r, i] = acc
 
 
 # -- rotlet -----------------------------------------------------------------------------
