@@ -22,13 +22,14 @@ sys.path.insert(0, str(Path(__file__).parents[1] / "tests"))
 from test_nonlocal import _force, _geometry, _reference  # noqa: E402
 
 from bundling_pde.model.nonlocal_model import pair_flow  # noqa: E402
+from bundling_pde.model.operators import cell_centres  # noqa: E402
 
 EPS_H, EPS_A = 0.1, 1e-3
 TARGETS = (0.03, 0.25, 0.5, 0.77, 0.97)
 
 
 def error(d, n, **kw):
-    s = (np.arange(n) + 0.5) / n
+    s = cell_centres(n)
     ri, rj = _geometry(s, d)
     flow = pair_flow(ri, rj, _force(s), 1.0, EPS_A, EPS_H, **kw)
     start = time.perf_counter()

@@ -23,6 +23,7 @@ import numpy as np
 from bundling_pde.analysis.continuation import BundlingFamily
 from bundling_pde.analysis.stability import ansatz_base_state, critical_point
 from bundling_pde.io.plotting import save_figure
+from bundling_pde.model.operators import cell_centres
 from bundling_pde.model.scene import Scene
 
 OUT = Path(__file__).parents[1] / "output"
@@ -34,7 +35,7 @@ def main(grid_points: int = 128, out: Path = OUT) -> dict:
     """Draw the figure; return per Bu the largest |ansatz - numerical| of x and y
     (units of h0) and the numerical critical point."""
     fam = BundlingFamily(Scene.two_filaments(1.0), grid_points=grid_points)
-    s = (np.arange(grid_points) + 0.5) / grid_points
+    s = cell_centres(grid_points)
     fig, (ax_x, ax_y) = plt.subplots(1, 2, figsize=(10, 4), layout="constrained")
     u, result = fam.straight(), {}
     for bu, color in zip(BU, ("k", "C3"), strict=True):

@@ -19,6 +19,7 @@ from bundling_pde.analysis.asymptotics import small_bu_shape
 from bundling_pde.analysis.continuation import BundlingFamily
 from bundling_pde.analysis.stability import critical_point
 from bundling_pde.io.plotting import save_figure
+from bundling_pde.model.operators import cell_centres
 from bundling_pde.model.scene import Scene
 
 OUT = Path(__file__).parents[1] / "output"
@@ -28,7 +29,7 @@ QUICK = {"grid_points": 32}  # test resolution (tests/test_scripts.py)
 def main(grid_points: int = 128, out: Path = OUT) -> dict:
     """Draw the figure; return the largest deviation from the asymptotics per Bu."""
     fam = BundlingFamily(Scene.two_filaments(1.0), grid_points=grid_points)
-    s = (np.arange(grid_points) + 0.5) / grid_points
+    s = cell_centres(grid_points)
     fig, (ax1, ax2) = plt.subplots(1, 2, figsize=(12, 4.8), layout="constrained")
     u, result = fam.straight(), {}
     for bu, ls in ((1.0, "-"), (2.0, "--")):

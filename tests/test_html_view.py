@@ -17,6 +17,7 @@ from bundling_pde.cli import main
 from bundling_pde.io import html_view
 from bundling_pde.io.run import solve_scene
 from bundling_pde.io.storage import load_run
+from bundling_pde.model.operators import cell_centres
 from bundling_pde.model.scene import Scene
 
 
@@ -49,7 +50,7 @@ def test_figure_is_the_run(pair_run):
     shown = fig.layout.meta["frame_indices"]
     assert shown == list(range(31))  # 31 states: none left out
     assert len(fig.frames) == 31
-    s = (np.arange(32) + 0.5) / 32
+    s = cell_centres(32)
     energy = stored.bending_energy
     for frame, i in zip(fig.frames, shown, strict=True):
         assert list(frame.traces) == [0, 1, 2]

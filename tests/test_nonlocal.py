@@ -11,13 +11,13 @@ from bundling_pde import Scene
 from bundling_pde.io.run import make_pde
 from bundling_pde.model.full import BundlingPDE
 from bundling_pde.model.nonlocal_model import NonlocalPDE, pair_flow
-from bundling_pde.model.operators import clamped_free_operators
+from bundling_pde.model.operators import cell_centres, clamped_free_operators
 from bundling_pde.numerics.newton import newton_steady_state
 
 
 def bent_pair(n: int) -> np.ndarray:
     """A smooth clamped-free pair (bases at y = -+1/2) bent and twisted."""
-    s = (np.arange(n) + 0.5) / n
+    s = cell_centres(n)
     w = s**2 * (6 - 4 * s + s**2) / 3  # w'''' const, clamped-free
     data = np.empty((4, n))
     data[0] = 0.3 * w
@@ -59,7 +59,7 @@ def test_straight_filaments_need_only_the_straight_line_integrals():
     """Parallel straight filaments and a uniform force: the remainder vanishes, so the
     quadrature must reproduce the analytic finite-length integrals."""
     n = 64
-    s = (np.arange(n) + 0.5) / n
+    s = cell_centres(n)
     pos_i = np.array([np.full(n, 0.1), np.full(n, 0.3)])
     pos_j = np.array([np.full(n, -0.2), np.full(n, -0.1)])
     force = np.array([np.full(n, 1.3), np.full(n, -0.7)])
@@ -126,7 +126,7 @@ def test_quadrature_converges_at_close_approach(d):
     targets = (0.03, 0.5, 0.97)
     errors = []
     for n in (32, 64, 128):
-        s = (np.arange(n) + 0.5) / n
+        s = cell_centres(n)
         ri, rj = _geometry(s, d)
         flow = pair_flow(ri, rj, _force(s), 1.0, eps_a, eps_h)
         err = scale = 0.0
@@ -152,7 +152,7 @@ def test_jacobian_matches_finite_differences(form):
     assert nnz == (4 * n) ** 2 if form == "nonlocal" else nnz < 16 * 7 * n
     data = bent_pair(n)
     jac = eq.jacobian(data)
-    s = (np.arange(n) + 0.5) / n
+    s = cell_centres(n)
     rng = np.random.default_rng(3)
     for _ in range(3):
         v = rng.normal(size=(4, 1)) * s**2 * (1 + rng.normal(size=(4, 1)) * s)

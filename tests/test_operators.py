@@ -7,7 +7,7 @@ import pytest
 from conftest import slope
 from scipy import sparse
 
-from bundling_pde.model.operators import clamped_free_operators
+from bundling_pde.model.operators import cell_centres, clamped_free_operators
 
 BETA1 = 1.8751040687119611  # first clamped-free beam root, lambda_1 = BETA1**4
 GRIDS = [32, 64, 128, 256]
@@ -21,7 +21,7 @@ def beam_mode(s):
 
 
 def grid(n):
-    return (np.arange(n) + 0.5) / n
+    return cell_centres(n)
 
 
 def test_truncation_error_second_order_in_every_row():

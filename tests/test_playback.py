@@ -14,6 +14,7 @@ from bundling_pde.cli import main
 from bundling_pde.io import playback
 from bundling_pde.io.run import solve_scene
 from bundling_pde.io.storage import load_run
+from bundling_pde.model.operators import cell_centres
 from bundling_pde.model.scene import Scene
 
 SCENE = Path(__file__).parents[1] / "scenes" / "two_filaments.toml"
@@ -79,7 +80,7 @@ def test_kymograph_is_pair_distance(pair_run):
     times, s, d = playback.kymograph_data(stored)
     assert d.shape == (len(stored.times), 32)
     np.testing.assert_allclose(times, stored.times)
-    np.testing.assert_allclose(s, (np.arange(32) + 0.5) / 32)
+    np.testing.assert_allclose(s, cell_centres(32))
     for k, pos in enumerate(stored.positions):
         np.testing.assert_allclose(d[k], np.hypot(*(pos[0] - pos[1])))
     # symmetric pair: r_2 = -r_1, so d = 2 |r_1|

@@ -17,6 +17,7 @@ from bundling_pde.analysis.stability import (
     reference_critical_point,
     zero_crossing,
 )
+from bundling_pde.model.operators import cell_centres
 from bundling_pde.model.scene import Scene
 
 
@@ -54,7 +55,7 @@ def test_operator_matches_ringpde_jacobian(track):
     bu = 2.0
     crit = track.at(bu)
     fam = BundlingFamily(Scene.two_filaments(1.0, repulsion=None), grid_points=128)
-    sc = (np.arange(128) + 0.5) / 128
+    sc = cell_centres(128)
     x, y, _, _ = ansatz_base_state(bu, sc, crit)
     sig_ring = leading_eigenvalues(fam.jacobian(np.r_[x, y], bu), 1)[0].real
     s, d4 = fourth_order_d4(128)

@@ -7,9 +7,10 @@ import pytest
 
 from bundling_pde.analysis.diagnostics import SLOPE_LIMIT, validity
 from bundling_pde.io.run import steady_state
+from bundling_pde.model.operators import cell_centres
 from bundling_pde.model.scene import Scene
 
-S = (np.arange(64) + 0.5) / 64
+S = cell_centres(64)
 
 
 def pair(x_tip: float) -> np.ndarray:

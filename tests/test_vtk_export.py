@@ -14,6 +14,7 @@ from bundling_pde.cli import main
 from bundling_pde.io.run import solve_scene
 from bundling_pde.io.storage import load_run
 from bundling_pde.io.vtk_export import filament_polydata, write_vtk
+from bundling_pde.model.operators import cell_centres
 from bundling_pde.model.scene import Scene
 
 
@@ -50,7 +51,7 @@ def test_vtp_files_are_the_run(three_run, tmp_path):
     ]
     scene = stored.scene
     eps_h, nf, n = scene.eps_h, 3, 32
-    s = (np.arange(n) + 0.5) / n
+    s = cell_centres(n)
     energy = stored.bending_energy
     for k, (t, file) in enumerate(entries):
         head = file.read_text(encoding="latin-1")[:400]

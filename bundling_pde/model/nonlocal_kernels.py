@@ -240,7 +240,7 @@ def rotlet_node(k, wq, m0, cw, node, target, coef, jw):  # pragma: no cover - co
     return g * (-dy * ir3 + d0y * ir03), g * (dx * ir3 - d0x * ir03)
 
 
-@register_jitable(inline="always")
+@register_jitable
 def rotlet_node_jacobian(k, wq, m0, cw, node, target, coef, jw):  # pragma: no cover
     r""":math:`\mathsf M(\mathbf d) = \mathsf J/R^3 - 3 \epsilon_h^2 (\mathsf J
     \mathbf d) \mathbf d^\top / R^5` at the node, and :math:`\mathsf M` at
@@ -278,7 +278,7 @@ def stokeslet_node(k, wq, m0, cw, node, target, coef, jw):  # pragma: no cover
     )
 
 
-@register_jitable(inline="always")
+@register_jitable
 def _stokeslet_geometry_block(e2, dx, dy, gx, gy, ir, ir3):  # pragma: no cover
     r""":math:`\mathsf N(\mathbf d, \mathbf G) = -\epsilon_h^2 \mathbf G \mathbf
     d^\top/R^3 + \epsilon_h^2 ((\mathbf d \cdot \mathbf G) \mathsf I + \mathbf d
@@ -294,7 +294,7 @@ def _stokeslet_geometry_block(e2, dx, dy, gx, gy, ir, ir3):  # pragma: no cover
     )
 
 
-@register_jitable(inline="always")
+@register_jitable
 def stokeslet_node_jacobian(k, wq, m0, cw, node, target, coef, jw):  # pragma: no cover
     """Geometry derivatives of :func:`stokeslet_node`; the derivatives with respect
     to the force density go straight into `jw`: the node's tensor times the
@@ -354,7 +354,7 @@ def _add2(u, v):  # pragma: no cover - compiled
     return u[0] + v[0], u[1] + v[1]
 
 
-@register_jitable(inline="always")
+@register_jitable
 def _add8(u, v):  # pragma: no cover - compiled
     return (
         u[0] + v[0], u[1] + v[1], u[2] + v[2], u[3] + v[3],
@@ -367,7 +367,7 @@ def _no_node_jacobian(k, wq, m0, cw, node, target, coef, jw):  # pragma: no cove
     return 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0
 
 
-@register_jitable(inline="always")
+@register_jitable
 def _scatter_node(k, m0, cw, j, jgi, jgj):  # pragma: no cover - compiled
     """Add a node's geometry blocks: :math:`\\mathbf d = \\mathbf r_i(s_k) - \\sum_l
     c_l \\mathbf r_j(s_{m_0+l})`, :math:`\\mathbf d_0 = \\mathbf r_i(s_k) -

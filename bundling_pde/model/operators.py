@@ -235,7 +235,7 @@ def clamped_free_operators(n: int) -> ClampedFreeOperators:
 def _end_value_weights(n: int, npts: int) -> np.ndarray:
     """Weights giving u(1) from the last `npts` unknowns, with vanishing second and third derivatives at s = 1."""
     h = 1.0 / n
-    s = (np.arange(n - npts, n) + 0.5) * h
+    s = cell_centres(n)[n - npts :]
     k = np.arange(npts + 2)
     cond = [np.where(k == 2, 2.0, 0.0), np.where(k == 3, 6.0, 0.0)]
     vand = np.array(cond + [((si - 1.0) / h) ** k for si in s])
