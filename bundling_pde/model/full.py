@@ -20,6 +20,8 @@ on ``CartesianGrid([[0, 1]], n)`` with labels ``x1, y1, x2, y2, ...``.
    :nosignatures:
 
    BundlingPDE
+   scene_pair_terms
+   pair_rate_kernel
 """
 
 from __future__ import annotations

@@ -25,6 +25,8 @@ holds only filament 1 (labels ``x1, y1``); :meth:`RingPDE.expand` rebuilds the o
 
    RingPDE
    beta_n
+   ring_pair_terms
+   ring_rate_kernel
 """
 
 from __future__ import annotations
