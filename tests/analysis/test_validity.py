@@ -6,10 +6,11 @@ import numpy as np
 import pytest
 
 from bundling_pde.analysis.diagnostics import SLOPE_LIMIT, validity
+from bundling_pde.model.operators import cell_centres
 from bundling_pde.model.scene import Scene
 from bundling_pde.solve.scene import steady_state
 
-S = (np.arange(64) + 0.5) / 64
+S = cell_centres(64)
 
 
 def pair(x_tip: float) -> np.ndarray:
