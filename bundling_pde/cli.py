@@ -49,6 +49,9 @@ EXIT_SIGNAL = {"SIGINT": 130, "SIGTERM": 143}
 
 
 class _Parser(argparse.ArgumentParser):
+    def __init__(self, *args, **kwargs):  # no abbreviations: --bu is not --bu-start
+        super().__init__(*args, allow_abbrev=False, **kwargs)
+
     def error(self, message):  # one line, exit 2, like every other bad input
         raise _UsageError(message)
 
@@ -92,114 +95,131 @@ def _finite(name: str, *, positive: bool = False):
 
 
 def build_parser() -> argparse.ArgumentParser:
-    """The argument parser of ``bundling-pde``."""
+    """The argument parser of ``bundling-pde``: one subparser per command."""
     parser = _Parser(prog="bundling-pde", description=__doc__.splitlines()[0])
     sub = parser.add_subparsers(dest="command", required=True, parser_class=_Parser)
+    for add in (_add_run, _add_steady, _add_continue, _add_show, _add_play, _add_study):
+        add(sub)
+    return parser
 
-    def common(p, *, rtol: bool = True, bu_help: str | None = None):
-        p.add_argument("scene", help="TOML scene file")
-        p.add_argument(
-            "--grid-points",
-            type=_positive_int("--grid-points", 8),
-            default=128,
-            help="grid points along the arclength (default 128, at most 2048)",
-        )
+
+def _add_scene_options(p, *, bu: bool = True) -> None:
+    """The scene file, its grid, ``--bu`` (every filament's Bu) and the error
+    estimate: options of run, steady and continue."""
+    p.add_argument("scene", help="TOML scene file")
+    p.add_argument(
+        "--grid-points",
+        type=_positive_int("--grid-points", 8),
+        default=128,
+        help="grid points along the arclength (default 128, at most 2048)",
+    )
+    if bu:
         p.add_argument(
             "--bu",
             type=_finite("--bu"),
             default=None,
-            help=bu_help or "set every filament's Bundling number to this value",
+            help="set every filament's Bundling number to this value",
         )
-        p.add_argument(
-            "--error",
-            action="store_true",
-            help="estimate the error of every reported number (grid, time, model): "
-            'solves again on a second grid (JSON block "error")',
-        )
-        p.add_argument(
-            "--error-grids",
-            type=int,
-            choices=(2, 3),
-            default=None,
-            help="grids of the error estimate (implies --error): 2 (order 2 assumed, "
-            "the default) or 3 (order observed)",
-        )
-        if rtol:
-            p.add_argument(
-                "--rtol",
-                type=_finite("--rtol", positive=True),
-                default=1e-4,
-                help="relative tolerance of the time stepper (default 1e-4)",
-            )
+    p.add_argument(
+        "--error",
+        action="store_true",
+        help="estimate the error of every reported number (grid, time, model): "
+        'solves again on a second grid (JSON block "error")',
+    )
+    p.add_argument(
+        "--error-grids",
+        type=int,
+        choices=(2, 3),
+        default=None,
+        help="grids of the error estimate (implies --error): 2 (order 2 assumed, "
+        "the default) or 3 (order observed)",
+    )
 
-    def stepping(p):
-        p.add_argument(
-            "--max-wall",
-            type=_finite("--max-wall", positive=True),
-            default=None,
-            metavar="SECONDS",
-            help="end the run cleanly after this wall time, keeping the state reached "
-            "(exit status 3)",
-        )
-        p.add_argument(
-            "--progress",
-            action="store_true",
-            help="show a progress bar (moves with every step)",
-        )
 
-    p_run = sub.add_parser("run", help="run a scene and store its trajectory")
-    common(p_run)
-    p_run.add_argument("--t-end", type=_finite("--t-end", positive=True), required=True)
-    p_run.add_argument(
+def _add_stepping_options(p) -> None:
+    """Options of the time-stepping commands (run, steady)."""
+    p.add_argument(
+        "--rtol",
+        type=_finite("--rtol", positive=True),
+        default=1e-4,
+        help="relative tolerance of the time stepper (default 1e-4)",
+    )
+    p.add_argument(
+        "--max-wall",
+        type=_finite("--max-wall", positive=True),
+        default=None,
+        metavar="SECONDS",
+        help="end the run cleanly after this wall time, keeping the state reached "
+        "(exit status 3)",
+    )
+    p.add_argument(
+        "--progress",
+        action="store_true",
+        help="show a progress bar (moves with every step)",
+    )
+
+
+def _add_force(p, what: str) -> None:
+    p.add_argument("--force", action="store_true", help=f"replace {what}")
+
+
+def _add_run(sub) -> None:
+    p = sub.add_parser("run", help="run a scene and store its trajectory")
+    _add_scene_options(p)
+    p.add_argument("--t-end", type=_finite("--t-end", positive=True), required=True)
+    p.add_argument(
         "--out",
         default=None,
         help="HDF5 file for the trajectory (refused if it exists, unless --force)",
     )
-    p_run.add_argument(
-        "--force",
-        action="store_true",
-        help="replace an existing --out (never the scene file)",
-    )
-    p_run.add_argument(
+    _add_force(p, "an existing --out (never the scene file)")
+    p.add_argument(
         "--interval",
         type=_finite("--interval", positive=True),
         default=0.05,
         help="storage and tracker interval in simulation time (default 0.05)",
     )
-    stepping(p_run)
+    _add_stepping_options(p)
 
-    p_steady = sub.add_parser("steady", help="steady state from the straight start")
-    common(p_steady)
-    p_steady.add_argument(
+
+def _add_steady(sub) -> None:
+    p = sub.add_parser("steady", help="steady state from the straight start")
+    _add_scene_options(p)
+    p.add_argument(
         "--t-max",
         type=_finite("--t-max", positive=True),
         default=50.0,
         help="give up after this simulation time (default 50)",
     )
-    p_steady.add_argument(
+    p.add_argument(
         "--tol",
         type=_finite("--tol", positive=True),
         default=1e-5,
         help="residual max |dr/dt| of a steady state (default 1e-5)",
     )
-    p_steady.add_argument(
+    p.add_argument(
         "--max-steps",
         type=_positive_int("--max-steps", 1),
         default=None,
         help="give up after this many steps (default 20000; exit status 4)",
     )
-    stepping(p_steady)
-    p_cont = sub.add_parser(
+    _add_stepping_options(p)
+
+
+def _add_continue(sub) -> None:
+    p = sub.add_parser(
         "continue",
         help="continue steady states in Bu, find folds (JSON: folds, branch)",
     )
-    common(
-        p_cont,
-        rtol=False,
-        bu_help="first filament's Bu to start the continuation at (default "
+    _add_scene_options(p, bu=False)
+    p.add_argument(
+        "--bu-start",
+        type=_finite("--bu-start"),
+        default=None,
+        help="first filament's Bu to start the continuation at (default "
         "min(0.05, TO/2)); the scene's Bu values give the direction",
     )
-    p_cont.add_argument(
+    p.add_argument(
         "--to",
         type=_finite("--to", positive=True),
         required=True,
@@ -207,24 +227,26 @@ def build_parser() -> argparse.ArgumentParser:
         help="continue until the first filament's Bu reaches this value",
     )
 
-    p_show = sub.add_parser(
+
+def _add_show(sub) -> None:
+    p = sub.add_parser(
         "show", help="draw a scene (bases, Bu signs, h0, L) before running it"
     )
-    p_show.add_argument("scene", help="TOML scene file")
-    p_show.add_argument(
+    p.add_argument("scene", help="TOML scene file")
+    p.add_argument(
         "--out",
         default=None,
         help="picture to write (default SCENE_scene.png beside it)",
     )
-    p_show.add_argument(
-        "--force", action="store_true", help="replace an existing picture"
-    )
+    _add_force(p, "an existing picture")
 
-    p_play = sub.add_parser("play", help="pictures and a movie from a stored run")
-    p_play.add_argument("run_file", help="HDF5 file written by `bundling-pde run`")
-    p_play.add_argument("--out", default=None, help="folder for the pictures")
-    p_play.add_argument("--movie", action="store_true", help="also write a movie")
-    p_play.add_argument(
+
+def _add_play(sub) -> None:
+    p = sub.add_parser("play", help="pictures and a movie from a stored run")
+    p.add_argument("run_file", help="HDF5 file written by `bundling-pde run`")
+    p.add_argument("--out", default=None, help="folder for the pictures")
+    p.add_argument("--movie", action="store_true", help="also write a movie")
+    p.add_argument(
         "--html",
         nargs="?",
         const="",
@@ -232,7 +254,7 @@ def build_parser() -> argparse.ArgumentParser:
         metavar="PATH",
         help="also write an interactive 3D page (default: view.html in the folder)",
     )
-    p_play.add_argument(
+    p.add_argument(
         "--vtk",
         nargs="?",
         const="",
@@ -240,18 +262,18 @@ def build_parser() -> argparse.ArgumentParser:
         metavar="DIR",
         help="also write a ParaView time series, .vtp + .pvd (default: vtk/ in it)",
     )
-    p_play.add_argument(
-        "--force",
-        action="store_true",
-        help="replace pictures, movie, page or ParaView files that exist (never "
-        "the run file)",
+    _add_force(
+        p, "pictures, movie, page or ParaView files that exist (never the run file)"
     )
-    p_study = sub.add_parser(
+
+
+def _add_study(sub) -> None:
+    p = sub.add_parser(
         "study", help="run a parameter study file on Dask (resumable): results.csv"
     )
-    p_study.add_argument("study", help="TOML study file (task, scene, options, grid)")
-    p_study.add_argument("--out", required=True, help="folder for results.csv")
-    where = p_study.add_mutually_exclusive_group()
+    p.add_argument("study", help="TOML study file (task, scene, options, grid)")
+    p.add_argument("--out", required=True, help="folder for results.csv")
+    where = p.add_mutually_exclusive_group()
     where.add_argument(
         "--workers",
         type=_positive_int("--workers", 1),
@@ -261,14 +283,13 @@ def build_parser() -> argparse.ArgumentParser:
     where.add_argument(
         "--scheduler", default=None, help="address of a running Dask scheduler"
     )
-    return parser
 
 
-def _load_scene(args, *, set_bu: bool = True):
+def _load_scene(args):
     from .model.scene import Scene
 
     scene = Scene.from_file(args.scene)
-    if set_bu and args.bu is not None:
+    if getattr(args, "bu", None) is not None:  # --bu: every filament's Bu
         scene = scene.with_bundling_number(args.bu)
     return scene
 
@@ -372,13 +393,11 @@ def _cmd_continue(args, monitor) -> tuple[dict, _Stopped | None]:
     from .analysis.continuation import continue_branch
     from .solve.scene import check_grid_points
 
-    scene = _load_scene(args, set_bu=False)
+    scene = _load_scene(args)
     bu_max = float(args.bu_max)
-    bu_start = min(0.05, bu_max / 2) if args.bu is None else float(args.bu)
+    bu_start = min(0.05, bu_max / 2) if args.bu_start is None else args.bu_start
     if bu_start >= bu_max:
-        raise _UsageError(
-            f"--to ({bu_max:g}) must exceed the start --bu ({bu_start:g})"
-        )
+        raise _UsageError(f"--to ({bu_max:g}) must exceed --bu-start ({bu_start:g})")
     grid_points = check_grid_points(args.grid_points)
     with monitor.running():  # a signal ends the branch at its next step
         branch = continue_branch(

@@ -6,6 +6,7 @@ from __future__ import annotations
 
 import ast
 import functools
+import re
 from pathlib import Path
 
 import pytest
@@ -264,3 +265,31 @@ def test_no_import_circle(inside_functions):
     graph.pop("bundling_pde")
     assert not any("bundling_pde" in targets for targets in graph.values())
     assert circles(graph) == []
+
+
+def docstring_nodes(tree: ast.Module) -> set[int]:
+    """ids of the string constants that are docstrings (module, class, function)."""
+    out = set()
+    for node in ast.walk(tree):
+        if isinstance(node, ast.Module | ast.ClassDef | ast.FunctionDef):
+            body = node.body
+            if body and isinstance(body[0], ast.Expr):
+                out.add(id(body[0].value))
+    return out
+
+
+def test_no_module_below_the_command_line_names_a_flag():
+    """Messages of the library speak of parameters (``overwrite=True``), never of
+    command-line flags (``--force``): only ``cli.py`` translates."""
+    flag = re.compile(r"(?<![\w-])--[a-z][a-z-]+")
+    found = []
+    for path in sorted(PACKAGE.rglob("*.py")):
+        if path.name == "cli.py":
+            continue
+        tree = parsed(path)
+        docs = docstring_nodes(tree)
+        for node in ast.walk(tree):
+            if isinstance(node, ast.Constant) and isinstance(node.value, str):
+                if id(node) not in docs and flag.search(node.value):
+                    found.append(f"{path.relative_to(ROOT)}:{node.lineno}")
+    assert found == []

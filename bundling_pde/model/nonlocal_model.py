@@ -63,14 +63,14 @@ so that the straight-line ("finite-length") model is
         + \epsilon_h^2 S_3\, \mathbf d_0 (\mathbf d_0 \cdot \mathbf F_0) \right] .
 
 Far from the ends (:math:`s, u \gg a`), :math:`S_3 \to 2/a^2` and :math:`S_1 \to 2\ln(1/a)
-+ \ln(4 s u)`, and :math:`\epsilon_h^2 S_3\, \mathbf d_0 \mathbf d_0 \to 2 \hat{\mathbf
++ \ln(4\, s u)`, and :math:`\epsilon_h^2 S_3\, \mathbf d_0 \mathbf d_0 \to 2 \hat{\mathbf
 d}_0 \hat{\mathbf d}_0`. Keeping only :math:`S_3 = 2/a^2`, :math:`S_1 = 2 \ln(1/a)` and
 dropping the dyadic term gives the local model exactly,
 :math:`\mathrm{Bu}_j \mathbf e_z \times \mathbf d_0 / d_0^2 - \mathcal L\,
 \partial_s^4 \mathbf r_j` with :math:`\mathcal L = \ln(\epsilon_h d_0)/\ln\epsilon_a`:
 these are the "local forms" of the two kernels. The terms dropped are the end
 cut-off of the rotlet (:math:`S_3` falls from :math:`2/a^2` to :math:`1/a^2` within about
-:math:`a` of each end), and in the stokeslet :math:`[\ln(4 s u)\,\mathbf F_0 + 2 \hat{\mathbf
+:math:`a` of each end), and in the stokeslet :math:`[\ln(4\, s u)\,\mathbf F_0 + 2 \hat{\mathbf
 d}_0 (\hat{\mathbf d}_0 \cdot \mathbf F_0)] / (2 \ln(1/\epsilon_a))`, which vanish as
 :math:`\epsilon_a \to 0` at fixed :math:`\epsilon_h`, not as :math:`\epsilon_h \to 0`.
 

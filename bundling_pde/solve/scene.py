@@ -233,15 +233,8 @@ def solve_scene(
     if storage_path is not None:
         kw = dict(reduced=eq.reduced, overwrite=overwrite, protect=protect)
         writer = RunWriter(storage_path, scene, **kw)
-    sol = solve(
-        eq,
-        state,
-        t_end,
-        interval=interval,
-        trackers=trackers,
-        storage=writer,
-        **options,
-    )
+    watched = dict(interval=interval, trackers=trackers, storage=writer)
+    sol = solve(eq, state, t_end, **watched, **options)
     path = Path(storage_path) if writer is not None and writer.status else None
     found = (sol.state, sol.t, energy, distance, steady, sol.info, sol.stop_reason)
     run = Run(scene, eq, *found, path)

@@ -81,15 +81,18 @@ def test_cli_continue_json(capsys):
     )
 
 
-def test_cli_continue_starts_at_bu(capsys):
-    """`continue --bu B` starts the branch at Bu = B (it was ignored before)."""
-    code = main(
-        ["continue", str(SCENE), "--bu", "1.0", "--to", "1.2", "--grid-points", "16"]
-    )
+def test_cli_continue_starts_at_bu_start(capsys):
+    """`continue --bu-start B` starts the branch at Bu = B; `--bu`, which means every
+    filament's Bu in `run` and `steady`, is not an option of `continue`."""
+    args = ["continue", str(SCENE), "--to", "1.2", "--grid-points", "16"]
+    code = main([*args, "--bu-start", "1.0"])
     out = json.loads(capsys.readouterr().out)
     assert code == 0
     assert out["branch"][0]["bu"] == pytest.approx(1.0)
     assert out["bu_start"] == 1.0
+    assert main([*args, "--bu", "1.0"]) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and "unrecognized arguments: --bu 1.0" in err[0]
 
 
 def test_bad_input():
