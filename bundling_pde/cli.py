@@ -30,11 +30,12 @@ from __future__ import annotations
 
 import argparse
 import json
-import math
 import os
 import sys
 from collections.abc import Sequence
 from pathlib import Path
+
+from .io.strict_json import strict_json
 
 EXIT_FAILED = 1
 """int: exit status of a run that failed (solver instability, guard)"""
@@ -492,23 +493,6 @@ COMMANDS = {
     "study": _cmd_study,
 }
 """dict: subcommand name -> function(args, monitor) returning (JSON summary, stop)"""
-
-
-def strict_json(value):
-    """`value` with every non-finite float replaced by `None` (strict JSON)."""
-    if isinstance(value, dict):
-        return {str(k): strict_json(v) for k, v in value.items()}
-    if isinstance(value, list | tuple):
-        return [strict_json(v) for v in value]
-    if isinstance(value, bool) or value is None or isinstance(value, str | int):
-        return value
-    if isinstance(value, float):
-        return value if math.isfinite(value) else None
-    try:  # numpy scalars and the like
-        number = float(value)
-    except (TypeError, ValueError):
-        return str(value)
-    return number if math.isfinite(number) else None
 
 
 def _os_error(err: OSError) -> str:

@@ -27,9 +27,10 @@ from collections.abc import Sequence
 from pathlib import Path
 from typing import Any
 
+from ..io.strict_json import strict_json
 from .grid import Case
 from .spec import Study, load_study
-from .table import read_records, strict, write_record, write_table
+from .table import read_records, write_record, write_table
 
 CASES_DIR = "cases"
 """str: folder of the per-case records inside the study's output folder"""
@@ -65,7 +66,7 @@ def run_case(payload: dict[str, Any]) -> dict[str, Any]:
     return {
         "status": status,
         "error": error,
-        "summary": strict(summary),
+        "summary": strict_json(summary),
         "wall_time": time.perf_counter() - start,
     }
 

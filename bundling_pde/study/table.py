@@ -101,26 +101,6 @@ def write_record(folder: str | Path, record: dict[str, Any]) -> Path:
     return path
 
 
-def strict(value):
-    """`value` as strict JSON data: non-finite floats become None, numpy scalars
-    Python numbers, tuples lists."""
-    if isinstance(value, dict):
-        return {str(k): strict(v) for k, v in value.items()}
-    if isinstance(value, list | tuple):
-        return [strict(v) for v in value]
-    if isinstance(value, bool) or value is None or isinstance(value, str | int):
-        return value
-    if isinstance(value, float):
-        return value if math.isfinite(value) else None
-    try:  # numpy scalars and the like
-        number = float(value)
-    except (TypeError, ValueError):
-        return str(value)
-    if hasattr(value, "dtype") and value.dtype.kind == "b":
-        return bool(value)
-    return number if math.isfinite(number) else None
-
-
 def _jsonable(value):
     try:
         return float(value)
