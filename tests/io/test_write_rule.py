@@ -10,6 +10,7 @@ exact stderr line and that every file that existed before is byte for byte intac
 from __future__ import annotations
 
 import builtins
+import errno
 import hashlib
 import json
 import os
@@ -582,3 +583,60 @@ def test_disk_full_loop(tmp_path, good_run):
             assert load_run(good_run).status == "complete"
             good = good_run.read_bytes()
     assert proc.returncode == 0  # the largest limit fits
+
+
+# -- a really full disk: a small tmpfs (where this process may mount one) ----------------
+
+
+@pytest.fixture
+def small_disk(tmp_path):
+    """A 1 MiB tmpfs at tmp_path/disk; skipped where mounting is not allowed."""
+    disk = tmp_path / "disk"
+    disk.mkdir()
+    mount = subprocess.run(
+        ["mount", "-t", "tmpfs", "-o", "size=1m", "tmpfs", str(disk)],
+        capture_output=True,
+    )
+    if mount.returncode != 0:
+        pytest.skip("cannot mount a tmpfs here (needs root)")
+    try:
+        yield disk
+    finally:
+        subprocess.run(["umount", "-l", str(disk)], capture_output=True)
+
+
+MOVIE_FILLS_DISK = """
+import os
+import bundling_pde.io.playback as pb
+_movie = pb.write_movie
+def _fill_then_write(*args, **kwargs):  # the pictures fit; then 50 kB are left
+    stat = os.statvfs("{filler}".rsplit("/", 1)[0])
+    with open("{filler}", "wb") as fh:
+        fh.write(bytes(stat.f_bavail * stat.f_frsize - 50_000))
+    return _movie(*args, **kwargs)
+pb.write_movie = _fill_then_write
+"""
+
+
+@pytest.mark.slow
+def test_no_space_left_during_run_and_movie(tmp_path, small_disk, scene):
+    """ENOSPC (not a file-size limit): one line naming the file and the cause, no
+    traceback, no crash, and nothing half-written left on the full disk."""
+    full = f"not written: {os.strerror(errno.ENOSPC)} (ENOSPC); an earlier file of that name is unchanged"
+    out = small_disk / "run.h5"
+    proc = in_subprocess(
+        ["run", scene, "--t-end", 10, "--interval", 0.002, "--grid-points", 128, "--bu", 2, "--out", out],
+    )  # fmt: skip
+    assert proc.returncode == 2 and proc.stdout == ""
+    assert line(proc.stderr) == f"bundling-pde: error: {out}: {full}"
+    assert list(small_disk.iterdir()) == []
+    run = synthetic_run(tmp_path / "many.h5", 400, grid_points=128)
+    proc = in_subprocess(
+        ["play", run, "--movie", "--out", small_disk / "p"],
+        hook=MOVIE_FILLS_DISK.format(filler=small_disk / "filler"),
+    )
+    assert proc.returncode == 2 and proc.stdout == ""
+    assert line(proc.stderr) == f"bundling-pde: error: {small_disk / 'p' / 'movie.mp4'}: {full}"
+    assert not (small_disk / "p" / "movie.mp4").exists()
+    names = sorted(p.name for p in (small_disk / "p").iterdir())
+    assert names == ["bending_energy.png", "kymograph.png", "snapshots.png"]
