@@ -21,6 +21,7 @@ from typing import Any
 _GRID = ("grid_points", 128, "int>=8")
 _RTOL = ("rtol", 1e-4, "float>0")
 _STEPS = ("max_steps", 20000, "int>=1")
+_ERROR = ("error", 0, "grids")
 
 TASK_OPTIONS: dict[str, dict[str, tuple[Any, str]]] = {
     "steady": dict(
@@ -31,6 +32,7 @@ TASK_OPTIONS: dict[str, dict[str, tuple[Any, str]]] = {
             ("tol", 1e-5, "float>0"),
             _RTOL,
             _STEPS,
+            _ERROR,
         )
     ),
     "run": dict(
@@ -41,6 +43,7 @@ TASK_OPTIONS: dict[str, dict[str, tuple[Any, str]]] = {
             ("interval", 0.05, "float>0"),
             _RTOL,
             _STEPS,
+            _ERROR,
         )
     ),
     "continue": dict(
@@ -55,6 +58,7 @@ TASK_OPTIONS: dict[str, dict[str, tuple[Any, str]]] = {
             ("num_eigenvalues", 4, "int>=1"),
             ("reduce", "auto", "reduce"),
             ("report_bu", [], "floats"),
+            _ERROR,
         )
     ),
     "reverse": dict(
@@ -89,7 +93,9 @@ TASK_OPTIONS: dict[str, dict[str, tuple[Any, str]]] = {
 of ``reverse`` at that multiple of the scene's Bu and lowers it to the scene's Bu
 before the reversal; ``reversed`` lists the filaments (1-based) whose Bu changes
 sign; ``direction`` of a sweep is ``"up"`` (``bu_values`` in the order given) or
-``"down"`` (reversed)"""
+``"down"`` (reversed); ``error`` = 2 or 3 adds the error block of every reported
+number (:mod:`~bundling_pde.analysis.errors`, from that many grids) as columns
+``error_grid_...``, ``error_time_...``, ``error_model_...``; 0 leaves it out"""
 
 _KINDS = {
     "int>=8": "an integer >= 8",
@@ -101,6 +107,7 @@ _KINDS = {
     "ints>=1": "a non-empty list of integers >= 1 (filaments, 1-based)",
     "reduce": 'true, false or "auto"',
     "direction": '"up" or "down"',
+    "grids": "0 (no error estimate), 2 or 3 (grids of the estimate)",
 }
 
 
@@ -132,6 +139,8 @@ def _fits(value, kind: str) -> bool:
         return isinstance(value, bool) or value == "auto"
     if kind == "direction":
         return value in ("up", "down")
+    if kind == "grids":
+        return _is_int(value) and value in (0, 2, 3)
     raise KeyError(kind)
 
 

@@ -80,7 +80,13 @@ def _stepping(opts: dict) -> dict:
 
 def steady_task(scene: Scene, opts: dict, run_file: Path | None) -> dict[str, Any]:
     """The steady state from straight (the summary of ``bundling-pde steady``)."""
-    run = steady_state(scene, t_max=opts["t_max"], tol=opts["tol"], **_stepping(opts))
+    run = steady_state(
+        scene,
+        t_max=opts["t_max"],
+        tol=opts["tol"],
+        error=opts["error"],
+        **_stepping(opts),
+    )
     out = run.summary()
     out["steady"] = bool(run.steady.reached)
     out["steps"] = run_steps(run)
@@ -99,6 +105,7 @@ def run_task(scene: Scene, opts: dict, run_file: Path | None) -> dict[str, Any]:
         opts["t_end"],
         interval=opts["interval"],
         storage_path=run_file,
+        error=opts["error"],
         **_stepping(opts),
     )
     out = run.summary()
@@ -121,6 +128,7 @@ def continue_task(scene: Scene, opts: dict, run_file: Path | None) -> dict[str, 
         step_max=opts["step_max"],
         max_steps=opts["max_steps"],
         num_eigenvalues=opts["num_eigenvalues"],
+        error=opts["error"],
     )
     fam = branch.family
     pos = [fam.positions(u) for u in branch.states]
@@ -143,13 +151,14 @@ def continue_task(scene: Scene, opts: dict, run_file: Path | None) -> dict[str, 
         "validity_end": last["validity"],
         "stop_reason": branch.stop_reason,
         "grid_points": fam.grid_points,
+        **({"error": branch.error} if branch.error is not None else {}),
     }
 
 
 def crossing_onset(bu, wind, fold_indices, branch) -> dict[str, Any]:
     """``bu_c``: the first fold if it comes before the pair's winding reaches
     3 pi / 4, else the Bu where it does (interpolated); ``onset``: ``"fold"``,
-    ``"winding"`` or ``"none"`` (as ``scripts/nonlocal_error_map.py`` defined it)."""
+    ``"winding"`` or ``"none"`` (the definition of the local-model error map)."""
     over = np.flatnonzero(wind >= 0.75 * np.pi)
     if fold_indices and (not len(over) or fold_indices[0] < over[0]):
         return {"bu_c": float(branch.folds[0].bu), "onset": "fold"}

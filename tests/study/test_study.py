@@ -431,3 +431,27 @@ def test_shipped_study_files_load(name, task, cases):
     study = load_study(ROOT / "studies" / f"{name}.toml")
     assert (study.task, len(study.cases)) == (task, cases)
     assert all(c.options["max_steps"] >= 1 for c in study.cases)  # a step budget
+
+
+def test_error_option_puts_the_error_block_in_the_table(tmp_path):
+    """``error = 2`` gives every case the error block of `steady_state(error=2)`, as
+    columns; any other value is refused with what is allowed."""
+    from bundling_pde.model.scene import Scene
+    from bundling_pde.solve.scene import steady_state
+
+    text = SMALL.replace("t_max = 5.0", "t_max = 5.0\nerror = 2")
+    text = text.replace("eps_h = [0.1, 0.05]", "eps_h = [0.1]")
+    run_study(
+        load_study(write(tmp_path, text)), tmp_path / "out", workers=0, progress=False
+    )
+    rows = read_table(tmp_path / "out" / "results.csv")
+    direct = steady_state(
+        Scene.two_filaments(1.0), grid_points=16, t_max=5.0, error=2
+    ).summary()["error"]
+    row = next(r for r in rows if float(r["bu"]) == 1.0)
+    for key, value in flatten(direct, "error").items():
+        if isinstance(value, float):
+            assert float(row[key]) == pytest.approx(value, rel=1e-6, abs=1e-12), key
+    assert float(row["error_grid_tip_1_x"]) > 0 and row["error_asymptotic"] == "True"
+    with pytest.raises(ValueError, match=r"options.error must be 0 \(no error"):
+        load_study(write(tmp_path, text.replace("error = 2", "error = 1"), "bad.toml"))
