@@ -1,9 +1,11 @@
 """Shared fixtures: a random generator, a log-log slope helper, the repository root,
-figure clean-up, and py-pde's ``slow`` marker convention (``--runslow`` runs the tests
-marked slow)."""
+the default scene copied into a test's folder, the command line called in-process with
+its one stderr line, figure clean-up, and py-pde's ``slow`` marker convention
+(``--runslow`` runs the tests marked slow)."""
 
 from __future__ import annotations
 
+import shutil
 from pathlib import Path
 
 import numpy as np
@@ -11,6 +13,8 @@ import pytest
 
 ROOT = Path(__file__).parents[1]
 """Path: the repository (scenes/, scripts/, bundling_pde/), wherever a test module sits"""
+SCENE = ROOT / "scenes" / "two_filaments.toml"
+"""Path: the default scene (two filaments, Bu = 30)"""
 
 
 def pytest_addoption(parser):
@@ -46,3 +50,30 @@ def _close_figures():
 
     if "matplotlib.pyplot" in sys.modules:
         sys.modules["matplotlib.pyplot"].close("all")
+
+
+@pytest.fixture
+def scene(tmp_path) -> Path:
+    """The default scene, copied into the test's folder (so that it may be damaged)."""
+    path = tmp_path / "scene.toml"
+    shutil.copy(SCENE, path)
+    return path
+
+
+def call(capsys, *args) -> tuple[int, str, str]:
+    """``bundling-pde args`` in this process: (exit status, stdout, stderr)."""
+    from bundling_pde import cli
+
+    code = cli.main([str(a) for a in args])
+    out = capsys.readouterr()
+    return code, out.out, out.err
+
+
+def one_line(err: str, *words: str) -> str:
+    """The single stderr line, which must contain `words` and no traceback."""
+    lines = err.strip().splitlines()
+    assert len(lines) == 1, err
+    assert "Traceback" not in err
+    for word in words:
+        assert word in lines[0], lines[0]
+    return lines[0]

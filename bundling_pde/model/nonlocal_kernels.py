@@ -37,7 +37,13 @@ import numba as nb
 import numpy as np
 from numba.extending import register_jitable
 
-from .terms import rotlet, rotlet_jacobian, stokeslet, stokeslet_coefficient_ln
+from .terms import (
+    add8,
+    rotlet,
+    rotlet_jacobian,
+    stokeslet,
+    stokeslet_coefficient_ln,
+)
 from .terms import stokeslet_jacobian as stokeslet_separation_jacobian
 
 MIN_HALF_PANEL = 1e-13
@@ -346,7 +352,7 @@ def _node_sum(parts: tuple, width: int) -> callable:
     if len(parts) == 1:
         return head
     tail = _node_sum(parts[1:], width)
-    add = _add2 if width == 2 else _add8
+    add = _add2 if width == 2 else add8
 
     @register_jitable
     def both(k, wq, m0, cw, node, target, coef, jw):  # pragma: no cover - compiled
@@ -361,14 +367,6 @@ def _node_sum(parts: tuple, width: int) -> callable:
 @register_jitable(inline="always")
 def _add2(u, v):  # pragma: no cover - compiled
     return u[0] + v[0], u[1] + v[1]
-
-
-@register_jitable
-def _add8(u, v):  # pragma: no cover - compiled
-    return (
-        u[0] + v[0], u[1] + v[1], u[2] + v[2], u[3] + v[3],
-        u[4] + v[4], u[5] + v[5], u[6] + v[6], u[7] + v[7],
-    )  # fmt: skip
 
 
 @register_jitable(inline="always")

@@ -276,7 +276,7 @@ def chain(functions: tuple[Callable, ...], *, jacobian: bool = False) -> Callabl
     """The sum of pair-term functions (rates, or with `jacobian` their Jacobians): one
     function of the shared signature whose `p` is the tuple of the terms' parameters,
     in order. Compiled into a kernel, the sum is unrolled: no loop, no branch."""
-    add = _add8 if jacobian else _add4
+    add = add8 if jacobian else _add4
     if not functions:
         return _no_jacobian if jacobian else no_term
     head = functions[0]
@@ -304,7 +304,8 @@ def _add4(u, v):  # pragma: no cover - compiled
 
 
 @register_jitable
-def _add8(u, v):  # pragma: no cover - compiled
+def add8(u, v):  # pragma: no cover - compiled
+    """The sum of two 8-tuples (a pair term's value and Jacobian entries)."""
     return (
         u[0] + v[0], u[1] + v[1], u[2] + v[2], u[3] + v[3],
         u[4] + v[4], u[5] + v[5], u[6] + v[6], u[7] + v[7],

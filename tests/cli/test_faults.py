@@ -21,9 +21,8 @@ from pathlib import Path
 
 import numpy as np
 import pytest
-from conftest import ROOT
+from conftest import ROOT, call, one_line
 
-from bundling_pde import cli
 from bundling_pde.io.storage import load_run
 from bundling_pde.model.operators import clamped_free_operators
 from bundling_pde.model.scene import Scene
@@ -44,22 +43,6 @@ def digest(folder: Path) -> dict[str, str]:
     }
 
 
-def call(capsys, *args) -> tuple[int, str, str]:
-    code = cli.main([str(a) for a in args])
-    out = capsys.readouterr()
-    return code, out.out, out.err
-
-
-def one_line(err: str, *words: str) -> str:
-    """The single stderr line, which must contain `words` and no traceback."""
-    lines = err.strip().splitlines()
-    assert len(lines) == 1, err
-    assert "Traceback" not in err
-    for word in words:
-        assert word in lines[0], lines[0]
-    return lines[0]
-
-
 def strict(text: str):
     """Parse JSON strictly: NaN and Infinity are errors."""
 
@@ -67,13 +50,6 @@ def strict(text: str):
         raise ValueError(f"not strict JSON: {name}")
 
     return json.loads(text, parse_constant=bad)
-
-
-@pytest.fixture
-def scene(tmp_path) -> Path:
-    path = tmp_path / "scene.toml"
-    shutil.copy(SCENE, path)
-    return path
 
 
 @pytest.fixture

@@ -20,7 +20,7 @@ from pathlib import Path
 
 import numpy as np
 import pytest
-from conftest import ROOT
+from conftest import ROOT, call, one_line
 
 from bundling_pde import cli
 from bundling_pde.io.storage import load_run
@@ -34,21 +34,6 @@ from bundling_pde.solve.scene import solve_scene, steady_state
 SCENE = ROOT / "scenes" / "two_filaments.toml"
 ENV = os.environ | {"PYTHONPATH": str(ROOT)}
 PAIR = "[[filament]]\nbase = [0.0, -0.5]\nbu = 1\n[[filament]]\nbase = [0.0, 0.5]\nbu = 1\n"
-
-
-def call(capsys, *args) -> tuple[int, str, str]:
-    code = cli.main([str(a) for a in args])
-    out = capsys.readouterr()
-    return code, out.out, out.err
-
-
-def one_line(err: str, *words: str) -> str:
-    lines = err.strip().splitlines()
-    assert len(lines) == 1, err
-    assert "Traceback" not in err
-    for word in words:
-        assert word in lines[0], lines[0]
-    return lines[0]
 
 
 def cli_process(*args, **kwargs) -> subprocess.Popen:

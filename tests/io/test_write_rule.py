@@ -16,7 +16,6 @@ import json
 import os
 import random
 import resource
-import shutil
 import signal
 import stat
 import subprocess
@@ -27,9 +26,8 @@ from pathlib import Path
 import h5py
 import numpy as np
 import pytest
-from conftest import ROOT
+from conftest import ROOT, call
 
-from bundling_pde import cli
 from bundling_pde.io import safe_write
 from bundling_pde.io.run_lock import RunLock
 from bundling_pde.io.storage import RunWriter, load_run
@@ -52,24 +50,11 @@ def digest(folder: Path) -> dict[str, str]:
     }
 
 
-def call(capsys, *args) -> tuple[int, str, str]:
-    code = cli.main([str(a) for a in args])
-    out = capsys.readouterr()
-    return code, out.out, out.err
-
-
 def line(err: str) -> str:
     """The single stderr line (no traceback)."""
     lines = err.strip().splitlines()
     assert len(lines) == 1 and "Traceback" not in err, err
     return lines[0]
-
-
-@pytest.fixture
-def scene(tmp_path) -> Path:
-    path = tmp_path / "scene.toml"
-    shutil.copy(SCENE, path)
-    return path
 
 
 @pytest.fixture
@@ -636,7 +621,10 @@ def test_no_space_left_during_run_and_movie(tmp_path, small_disk, scene):
         hook=MOVIE_FILLS_DISK.format(filler=small_disk / "filler"),
     )
     assert proc.returncode == 2 and proc.stdout == ""
-    assert line(proc.stderr) == f"bundling-pde: error: {small_disk / 'p' / 'movie.mp4'}: {full}"
+    assert (
+        line(proc.stderr)
+        == f"bundling-pde: error: {small_disk / 'p' / 'movie.mp4'}: {full}"
+    )
     assert not (small_disk / "p" / "movie.mp4").exists()
     names = sorted(p.name for p in (small_disk / "p").iterdir())
     assert names == ["bending_energy.png", "kymograph.png", "snapshots.png"]
