@@ -65,7 +65,7 @@ def write(tmp_path, text: str, name: str = "study.toml") -> Path:
         ({"task": "steady", "scene": PAIR, "speed": 1}, "unknown key(s) ['speed']"),
         (
             {"task": "steady", "scene": PAIR, "options": {"t_end": 1.0}},
-            "options: unknown option 't_end' of task 'steady'; allowed: ['grid_points'",
+            "options: unknown option 't_end' of task 'steady'; allowed: ['error', 'grid_points'",
         ),
         (
             {"task": "steady", "scene": PAIR, "options": {"grid_points": 4}},
