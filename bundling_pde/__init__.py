@@ -12,6 +12,7 @@ the solvers ``"rosenbrock"`` and ``"cvode"`` with py-pde.
 
 from __future__ import annotations
 
+from . import _startup  # noqa: F401  (the command's signals, before the imports below)
 from .io.trackers import BendingEnergyTracker, DistanceTracker, SteadyStateTracker
 from .model.base import FilamentPDE
 from .model.factory import make_pde

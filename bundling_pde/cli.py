@@ -31,6 +31,7 @@ from __future__ import annotations
 import argparse
 import json
 import os
+import re
 import sys
 from collections.abc import Sequence
 from pathlib import Path
@@ -49,9 +50,14 @@ EXIT_SIGNAL = {"SIGINT": 130, "SIGTERM": 143}
 """dict: exit status of a run ended by a signal (128 + the signal number)"""
 
 
+_NEGATIVE_NUMBER = re.compile(r"^-(\d+\.?\d*|\.\d+)([eE][-+]?\d+)?$")
+"""a negative number, also in exponent form (argparse's own rule misses ``-1e3``)"""
+
+
 class _Parser(argparse.ArgumentParser):
     def __init__(self, *args, **kwargs):  # no abbreviations: --bu is not --bu-start
         super().__init__(*args, allow_abbrev=False, **kwargs)
+        self._negative_number_matcher = _NEGATIVE_NUMBER  # --bu -1e3 is a value
 
     def error(self, message):  # one line, exit 2, like every other bad input
         raise _UsageError(message)
@@ -62,18 +68,14 @@ class _UsageError(Exception):
 
 
 def _positive_int(name: str, minimum: int):
+    from .numerics.validate import integer
+
     def parse(text: str) -> int:
         try:
-            value = int(text)
-        except ValueError:
-            raise argparse.ArgumentTypeError(
-                f"{name} must be an integer >= {minimum}, got {text!r}"
-            ) from None
-        if value < minimum:
-            raise argparse.ArgumentTypeError(
-                f"{name} must be an integer >= {minimum}, got {value}"
-            )
-        return value
+            return integer(name, int(text), minimum=minimum)
+        except ValueError:  # not an integer, or below the minimum: the same rule
+            message = f"{name} must be an integer >= {minimum}, got {text!r}"
+            raise argparse.ArgumentTypeError(message) from None
 
     return parse
 
@@ -324,38 +326,36 @@ class _NotSteady:
     status = EXIT_NO_STEADY
 
     def __init__(self, run, residual: float, max_steps: int):
+        why = f"--max-steps {max_steps} used up"
+        why = why if run.stop_reason == "max_steps" else "--t-max reached"
         self.text = (
             f"bundling-pde: no steady state: residual max|dr/dt| = {residual:.3g} > "
-            f"tol {run.steady.tol:.3g} at t = {run.t:.6g} ("
-            + (
-                f"--max-steps {max_steps} used up"
-                if run.stop_reason == "max_steps"
-                else "--t-max reached"
-            )
-            + ")"
+            f"tol {run.steady.tol:.3g} at t = {run.t:.6g} ({why})"
         )
 
     def message(self) -> str:
         return self.text
 
 
-def _cmd_run(args, monitor) -> tuple[dict, _Stopped | None]:
-    from .solve.scene import solve_scene
-
-    scene = _load_scene(args)
-    run = solve_scene(
-        scene,
-        args.t_end,
+def _stepping(args, monitor) -> dict:
+    """The options run and steady share: grid, progress, signals, tolerance, error."""
+    return dict(
         grid_points=args.grid_points,
-        storage_path=args.out,
-        overwrite=args.force,
-        protect=[args.scene],
-        interval=args.interval,
         progress=args.progress,
         monitor=monitor,
         rtol=args.rtol,
         atol=args.rtol / 100,
         error=_error_option(args),
+    )
+
+
+def _cmd_run(args, monitor) -> tuple[dict, _Stopped | None]:
+    from .solve.scene import solve_scene
+
+    scene = _load_scene(args)
+    stored = dict(storage_path=args.out, overwrite=args.force, protect=[args.scene])
+    run = solve_scene(
+        scene, args.t_end, interval=args.interval, **stored, **_stepping(args, monitor)
     )
     out = run.summary()
     if args.out:
@@ -370,15 +370,7 @@ def _cmd_steady(args, monitor) -> tuple[dict, _Stopped | _NotSteady | None]:
     max_steps = args.max_steps or STEADY_MAX_STEPS
     monitor.max_steps = max_steps
     run = steady_state(
-        scene,
-        grid_points=args.grid_points,
-        t_max=args.t_max,
-        tol=args.tol,
-        progress=args.progress,
-        monitor=monitor,
-        rtol=args.rtol,
-        atol=args.rtol / 100,
-        error=_error_option(args),
+        scene, t_max=args.t_max, tol=args.tol, **_stepping(args, monitor)
     )
     out = run.summary()
     out["steady"] = bool(run.steady.reached)
@@ -395,7 +387,7 @@ def _cmd_continue(args, monitor) -> tuple[dict, _Stopped | None]:
     from .solve.scene import check_grid_points
 
     scene = _load_scene(args)
-    bu_max = float(args.bu_max)
+    bu_max = args.bu_max
     bu_start = min(0.05, bu_max / 2) if args.bu_start is None else args.bu_start
     if bu_start >= bu_max:
         raise _UsageError(f"--to ({bu_max:g}) must exceed --bu-start ({bu_start:g})")
@@ -414,24 +406,21 @@ def _cmd_continue(args, monitor) -> tuple[dict, _Stopped | None]:
         where = f"Bu = {branch.bu[-1]:.6g}" if branch.bu else "the first point"
         what = f"{len(branch.bu)} point(s), {len(branch.folds)} fold(s) printed"
         stopped = _Stopped(monitor.reason, where, what)
-    out = {
+    error = {} if branch.error is None else {"error": branch.error}
+    return {
         "folds": [f.to_dict() for f in branch.folds],
         "branch": branch.table(),
         "stop_reason": branch.stop_reason,
         "interrupted": stopped is not None,
         "bu_start": bu_start,
         "grid_points": grid_points,
-    }
-    if branch.error is not None:
-        out["error"] = branch.error
-    return out, stopped
+        **error,
+    }, stopped
 
 
 def _error_option(args) -> int:
     """``error=`` of the library from --error and --error-grids (0: no estimate)."""
-    if args.error_grids is not None:
-        return args.error_grids
-    return 2 if args.error else 0
+    return args.error_grids or (2 if args.error else 0)
 
 
 def _cmd_show(args, monitor) -> tuple[dict, None]:
@@ -595,5 +584,17 @@ def _fail(message: str, status: int) -> int:
     return status
 
 
+def entry() -> None:  # pragma: no cover - the installed command
+    """The ``bundling-pde`` command: :func:`main`, whose exit status a signal that
+    arrives after the output was printed (while the interpreter shuts down) no longer
+    changes."""
+    import signal
+
+    status = main()
+    for sig in (signal.SIGINT, signal.SIGTERM):
+        signal.signal(sig, signal.SIG_IGN)
+    sys.exit(status)
+
+
 if __name__ == "__main__":  # pragma: no cover
-    sys.exit(main())
+    entry()

@@ -16,6 +16,7 @@ when
 
    RunLock
    lock_holder
+   is_lock_file
 """
 
 from __future__ import annotations
@@ -56,6 +57,25 @@ def _pid_exists(pid: int) -> bool:
     except PermissionError:
         return True
     return True
+
+
+MAX_LOCK_BYTES = 64 * 1024
+"""int: a lock file is a few short lines; a larger file is never taken for one"""
+
+
+def is_lock_file(path: Path) -> bool:
+    """Whether `path` is a lock file as :class:`RunLock` writes them: a small regular
+    text file whose first line is a process id (and at most three lines), or empty
+    (a writer killed between creating and filling it)."""
+    try:
+        if not path.is_file() or path.is_symlink():
+            return False
+        if path.stat().st_size > MAX_LOCK_BYTES:
+            return False
+        lines = path.read_bytes().decode("utf-8").splitlines()
+    except (OSError, UnicodeDecodeError):
+        return False
+    return not lines or (len(lines) <= 3 and lines[0].strip().isdigit())
 
 
 def lock_holder(lock: Path) -> int | None:
@@ -103,6 +123,13 @@ class RunLock:
             try:
                 fd = os.open(self.path, os.O_CREAT | os.O_EXCL | os.O_WRONLY, 0o644)
             except FileExistsError:
+                if not is_lock_file(self.path):  # a file of the user's: keep it
+                    raise FileExistsError(
+                        errno.EEXIST,
+                        "exists and is not a lock file of bundling_pde (never "
+                        "deleted); move it away or choose another run file name",
+                        str(self.path),
+                    ) from None
                 holder = lock_holder(self.path)
                 if holder is not None:
                     raise FileExistsError(

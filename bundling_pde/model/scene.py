@@ -62,6 +62,10 @@ DEFAULT_EPS_A = 1e-3
 """float: filament radius over length used throughout the paper"""
 DEFAULT_EPS_H = 0.1
 """float: base spacing over length used throughout the paper"""
+MAX_BUNDLING_NUMBER = 1e12
+"""float: largest |Bu|. The time step of any stable run falls as 1/Bu (about 5e-8 at
+Bu = 1e6) and runs end below their smallest step well before this bound; far beyond
+it the rate, Bu times distances and their squares, overflows to infinity"""
 MIN_EPS_A = 1e-12
 r"""float: smallest :math:`\epsilon_a`. Two filaments touch at :math:`\epsilon_h d =
 \epsilon_a` (where :math:`1 - \ln(\epsilon_h d)/\ln\epsilon_a` vanishes), so the
@@ -184,6 +188,12 @@ class Scene:
             )
         if not np.all(np.isfinite(bu)):
             raise ValueError("bundling_number must be finite numbers")
+        if np.abs(bu).max() > MAX_BUNDLING_NUMBER:
+            raise ValueError(
+                f"bundling_number must lie in [-{MAX_BUNDLING_NUMBER:g}, "
+                f"{MAX_BUNDLING_NUMBER:g}], got {bu[np.argmax(np.abs(bu))]:g} (the time "
+                "step falls as 1/Bu; beyond the bound the rate overflows)"
+            )
         eps_a, eps_h = _slenderness(self.eps_a, self.eps_h)
         object.__setattr__(self, "eps_a", eps_a)
         object.__setattr__(self, "eps_h", eps_h)
@@ -410,8 +420,11 @@ def ring_bases(num: int) -> np.ndarray:
 def _slenderness(eps_a, eps_h) -> tuple[float, float]:
     """eps_a and eps_h as floats in MIN_EPS_A <= eps_a < eps_h < 1 (else named)."""
     eps_a, eps_h = real("eps_a", eps_a), real("eps_h", eps_h)
-    if not 0 < eps_h < 1:
-        raise ValueError(f"eps_h must lie in (0, 1), got {eps_h}")
+    if not MIN_EPS_A < eps_h < 1:  # eps_a, at least MIN_EPS_A, lies below eps_h
+        raise ValueError(
+            f"eps_h must lie in ({MIN_EPS_A:g}, 1), got {eps_h:g} (above eps_a, which "
+            f"is at least {MIN_EPS_A:g})"
+        )
     if not MIN_EPS_A <= eps_a < eps_h:
         raise ValueError(
             f"eps_a must lie in [{MIN_EPS_A:g}, eps_h) = [{MIN_EPS_A:g}, {eps_h:g}), "

@@ -26,7 +26,13 @@ from bundling_pde import cli
 from bundling_pde.io.storage import load_run
 from bundling_pde.model.factory import make_pde
 from bundling_pde.model.full import BundlingPDE
-from bundling_pde.model.scene import MAX_SCENE_BYTES, MIN_EPS_A, Repulsion, Scene
+from bundling_pde.model.scene import (
+    MAX_BUNDLING_NUMBER,
+    MAX_SCENE_BYTES,
+    MIN_EPS_A,
+    Repulsion,
+    Scene,
+)
 from bundling_pde.numerics import validate
 from bundling_pde.solve import core
 from bundling_pde.solve.scene import solve_scene, steady_state
@@ -75,7 +81,10 @@ def test_extreme_slenderness_refused_with_range(tmp_path, eps_a, eps_h):
     proc = cli_process("run", path, "--t-end", 0.01, "--grid-points", 16)
     out, err = proc.communicate(timeout=120)
     assert proc.returncode == 2 and out == ""
-    one_line(err, "eps_a", f"[{MIN_EPS_A:g}", "quadrature")
+    if float(eps_h) <= MIN_EPS_A:  # eps_h is the bad value: it is named
+        one_line(err, "eps_h must lie in", f"({MIN_EPS_A:g}, 1)")
+    else:
+        one_line(err, "eps_a", f"[{MIN_EPS_A:g}", "quadrature")
 
 
 def test_smallest_slenderness_runs_and_summarises(capsys, tmp_path):
@@ -330,3 +339,67 @@ def test_validators_return_python_numbers():
     assert type(validate.positive("x", np.float32(2))) is float
     assert type(validate.integer("n", np.int64(3))) is int
     assert validate.nonnegative("x", 0) == 0.0 and validate.flag("f", np.True_) is True
+
+
+def handlers_installed(pid: int, *signals: int) -> bool:
+    """Whether process `pid` catches all `signals` (its SigCgt mask in /proc)."""
+    for row in Path(f"/proc/{pid}/status").read_text().splitlines():
+        if row.startswith("SigCgt:"):
+            mask = int(row.split()[1], 16)
+            return all(mask >> (s - 1) & 1 for s in signals)
+    return False
+
+
+@pytest.mark.parametrize("sig", ["SIGINT", "SIGTERM"])
+def test_signal_during_start_up_is_one_line(tmp_path, sig):
+    """The installed command catches SIGINT and SIGTERM from its first import on, not
+    only once main() runs: one line and 128 + the signal number, never a traceback."""
+    command = Path(sys.executable).with_name("bundling-pde")
+    if not command.exists():
+        pytest.skip("the bundling-pde command is not installed beside this python")
+    proc = subprocess.Popen(
+        [command, "steady", SCENE, "--grid-points", "16"],
+        stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
+    )  # fmt: skip
+    number = getattr(signal, sig)
+    try:
+        start = time.monotonic()
+        while not handlers_installed(proc.pid, signal.SIGINT, signal.SIGTERM):
+            assert proc.poll() is None and time.monotonic() - start < 60
+            time.sleep(0.005)
+        proc.send_signal(number)
+        out, err = proc.communicate(timeout=60)
+    finally:
+        proc.kill()
+    assert proc.returncode == 128 + number and out == ""
+    one_line(err, f"interrupted ({sig})")
+
+
+def test_huge_bundling_number_refused_with_its_range(capsys):
+    """Bu = 1e308 overflowed the rate to a straight 'complete' run; any |Bu| above
+    MAX_BUNDLING_NUMBER is refused, naming the range (the CLI: one line, exit 2)."""
+    with pytest.raises(
+        ValueError, match=r"bundling_number must lie in \[-1e\+12, 1e\+12\]"
+    ):
+        Scene.two_filaments(1e308)
+    Scene([[0, 0], [0, 1]], [MAX_BUNDLING_NUMBER, -MAX_BUNDLING_NUMBER])  # the bound
+    code, out, err = call(capsys, "steady", SCENE, "--bu", "-1e13", "--grid-points", 16)
+    assert code == 2 and out == ""
+    one_line(err, "bundling_number must lie in [-1e+12, 1e+12], got -1e+13")
+
+
+def test_negative_numbers_in_exponent_form_are_values():
+    args = cli.build_parser().parse_args(["steady", "s.toml", "--bu", "-1e3"])
+    assert args.bu == -1000.0
+    args = cli.build_parser().parse_args(
+        ["continue", "s.toml", "--to", "3", "--bu-start", "-2.5E-1"]
+    )
+    assert args.bu_start == -0.25
+
+
+@pytest.mark.parametrize(
+    ("eps_a", "eps_h"), [(1e-3, 1e-20), (1e-300, 1e-20), (1e-13, 1e-12)]
+)
+def test_small_eps_h_is_named_as_the_bad_value(eps_a, eps_h):
+    with pytest.raises(ValueError, match=r"eps_h must lie in \(1e-12, 1\)"):
+        Scene.two_filaments(1.0, eps_a=eps_a, eps_h=eps_h)

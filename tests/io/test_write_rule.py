@@ -434,6 +434,29 @@ def test_lock_of_a_live_unrelated_process_is_taken_over(tmp_path, scene, capsys)
         sleeper.wait()
 
 
+@pytest.mark.parametrize("force", [False, True])
+def test_a_users_file_with_the_lock_name_is_never_deleted(
+    tmp_path, scene, capsys, force
+):
+    """A file named like the lock that is no lock (here a run file) is kept, with
+    and without --force; an empty one (a writer killed before filling it) is stale."""
+    out, lock = tmp_path / "a.h5", tmp_path / "a.h5.lock"
+    args = ["run", scene, "--t-end", 0.01, "--grid-points", 16]
+    assert call(capsys, *args, "--out", lock)[0] == 0  # a good run, named a.h5.lock
+    before = digest(tmp_path)
+    code, stdout, err = call(
+        capsys, *args, "--out", out, *(["--force"] if force else [])
+    )
+    assert code == 2 and stdout == ""
+    assert line(err) == (
+        f"bundling-pde: error: {lock}: exists and is not a lock file of bundling_pde "
+        "(never deleted); move it away or choose another run file name"
+    )
+    assert digest(tmp_path) == before
+    lock.write_text("")
+    assert call(capsys, *args, "--out", out)[0] == 0 and not lock.exists()
+
+
 def test_live_lock_says_how_to_clear_it(tmp_path, scene, capsys):
     out = tmp_path / "run.h5"
     holder = RunLock(tmp_path / "run.h5.lock", out)
