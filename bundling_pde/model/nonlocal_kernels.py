@@ -495,7 +495,10 @@ def pair_kernel(rotlet_form: str, stokeslet_form: str, jacobian: bool):
 def _straight_kernel(at_target):
     """Pair kernel without a nonlocal remainder."""
 
-    @nb.njit(cache=True)
+    # not cache=True: numba's disk cache keys a closure by its code and the pickled
+    # cells, and the composed parts pickle alike, so one combination's machine code
+    # would be loaded for another (e.g. the rotlet left out after a Bu = 0 kernel)
+    @nb.njit
     def kernel(
         pi, pj, fj, s_grid, coef, xg, wg, max_len, rate, jgi, jgj, jw
     ):  # pragma: no cover
@@ -511,7 +514,10 @@ def _straight_kernel(at_target):
 def _quadrature_kernel(at_target, node_value, node_jacobian, scatter):
     """Pair kernel with the remainder of the nonlocal forms on graded panels."""
 
-    @nb.njit(cache=True)
+    # not cache=True: numba's disk cache keys a closure by its code and the pickled
+    # cells, and the composed parts pickle alike, so one combination's machine code
+    # would be loaded for another (e.g. the rotlet left out after a Bu = 0 kernel)
+    @nb.njit
     def kernel(
         pi, pj, fj, s_grid, coef, xg, wg, max_len, rate, jgi, jgj, jw
     ):  # pragma: no cover
