@@ -14,17 +14,17 @@ from __future__ import annotations
 
 import argparse
 import json
-import sys
+import math
 from pathlib import Path
 
 import matplotlib.pyplot as plt
+import numpy as np
 
 from bundling_pde.analysis import dimensional as dim
+from bundling_pde.analysis.continuation import continue_branch
+from bundling_pde.analysis.diagnostics import winding_angle
 from bundling_pde.io.plotting import save_figure
 from bundling_pde.model.scene import Repulsion, Scene
-
-sys.path.insert(0, str(Path(__file__).parent))
-from nonlocal_error_map import crossing_onset  # noqa: E402
 
 OUT = Path(__file__).parents[1] / "output"
 REPULSION = Repulsion()  # the default calibration k = 3000
@@ -32,10 +32,41 @@ H0 = (10e-3, 12.5e-3, 15e-3, 17.5e-3, 20e-3, 25e-3)
 QUICK = {"h0": (18e-3,), "sets": 1, "grid_points": 16}
 
 
+def crossing_onset(scene: Scene, grid_points: int, bu_max: float = 8.0) -> dict:
+    """The crossing threshold along the weakly bent branch from Bu = 1.
+
+    ``bu_c``: the first fold if it comes before the winding of the pair reaches
+    3 pi / 4 (the hysteretic onset of the paper), else the Bu at which it does
+    (interpolated; a continuous onset); ``onset``: "fold", "winding" or "none"."""
+    branch = continue_branch(
+        scene,
+        bu_start=1.0,
+        bu_max=bu_max,
+        max_folds=1,
+        step_max=0.25,
+        grid_points=grid_points,
+        reduce=False,
+        num_eigenvalues=1,
+    )
+    fam = branch.family
+    wind = np.array([abs(winding_angle(fam.positions(u))) for u in branch.states])
+    over = np.flatnonzero(wind >= 0.75 * np.pi)
+    fold = branch.folds[0] if branch.folds else None
+    if fold is not None and (not len(over) or fold.index < over[0]):
+        return {"bu_c": fold.bu, "onset": "fold"}
+    if len(over) and over[0] > 0:
+        k = over[0]
+        w0, w1 = wind[k - 1], wind[k]
+        b0, b1 = branch.bu[k - 1], branch.bu[k]
+        bu_c = b0 + (0.75 * np.pi - w0) / (w1 - w0) * (b1 - b0)
+        return {"bu_c": float(bu_c), "onset": "winding"}
+    return {"bu_c": math.nan, "onset": "none"}
+
+
 def critical_bu(
     eps_h: float, eps_a: float, model: str, grid_points: int, repulsion=REPULSION
 ) -> dict:
-    """The crossing onset (see ``nonlocal_error_map.crossing_onset``)."""
+    """The crossing onset of the pair (see :func:`crossing_onset`)."""
     scene = Scene.two_filaments(
         1.0, eps_h=eps_h, eps_a=eps_a, hydrodynamics_model=model, repulsion=repulsion
     )

@@ -83,13 +83,6 @@ def check_n_filaments(result, out):
     assert ev["cross 1-3"] < ev["cross 1-2"] and ev["cross 1-3"] < ev["cross 2-3"]
 
 
-def check_nonlocal_error_map(result, out):
-    """At eps_h = 0.1 the nonlocal pair crosses later and bends less (issue 15)."""
-    rows = {r["model"]: r for r in result}
-    assert rows["nonlocal"]["bu_c"] > 1.2 * rows["local"]["bu_c"]
-    assert rows["nonlocal"]["E_b(1)"] < 0.9 * rows["local"]["E_b(1)"]
-
-
 def check_nonlocal_experiments(result, out):
     """At h0/L = 0.1 (L = 180 mm) the nonlocal onset lies above the local one."""
     rows = {r["model"]: r for r in result}
@@ -130,12 +123,18 @@ def check_toy_model(result, out):
     assert result["fates"] == {0.3: "steady", 0.45: "steady", 0.55: "collapse"}
 
 
-def check_unbundling_study(result, out):
-    """N = 6 in the Bu_N reading (Bu_j = 8, a crossing start): the two opposite
-    reversed filaments separate from the others (closest distance past 0.2 h0)."""
-    r = result["Bu_N = 40"]["N=6 two opposite"]
-    assert r["distance"][0] < 0.2 < r["distance"][1]
-    assert 0 < r["t_separate"] < 0.6
+def check_plot_unbundling_study(result, out):
+    """The study's reversal (two opposite reversed, test resolution): the table
+    marks a separation exactly when the closest reversed / co-rotating distance
+    passed 0.2 h0, and the figure and its table are written."""
+    (row,) = result
+    assert row["status"] == "done" and row["reversed"] == [1, 4]
+    passed = row["distance_max"] > 0.2
+    assert (row["t_separate"] is not None) == passed
+    if passed:
+        assert 0 < row["t_separate"] <= row["t"]
+    assert (out / "unbundling.png").stat().st_size > 0
+    assert "two opposite" in (out / "unbundling.md").read_text()
 
 
 def check_tip_model(result, out):
@@ -202,12 +201,11 @@ CHECKS = {
     "asymptotics": check_asymptotics,
     "hysteresis": check_hysteresis,
     "experiments": check_experiments,
-    "nonlocal_error_map": check_nonlocal_error_map,
     "nonlocal_experiments": check_nonlocal_experiments,
     "nonlocal_regimes": check_nonlocal_regimes,
     "ansatz_shapes": check_ansatz_shapes,
     "toy_model": check_toy_model,
-    "unbundling_study": check_unbundling_study,
+    "plot_unbundling_study": check_plot_unbundling_study,
     "scene_schematic": check_scene_schematic,
     "n_filaments": check_n_filaments,
     "unbundling": check_unbundling,

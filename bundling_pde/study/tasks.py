@@ -149,7 +149,7 @@ def continue_task(scene: Scene, opts: dict, run_file: Path | None) -> dict[str, 
 def crossing_onset(bu, wind, fold_indices, branch) -> dict[str, Any]:
     """``bu_c``: the first fold if it comes before the pair's winding reaches
     3 pi / 4, else the Bu where it does (interpolated); ``onset``: ``"fold"``,
-    ``"winding"`` or ``"none"`` (as ``scripts/nonlocal_error_map.py`` defined it)."""
+    ``"winding"`` or ``"none"`` (as ``scripts/nonlocal_experiments.py`` defines it for Fig. 19)."""
     over = np.flatnonzero(wind >= 0.75 * np.pi)
     if fold_indices and (not len(over) or fold_indices[0] < over[0]):
         return {"bu_c": float(branch.folds[0].bu), "onset": "fold"}
