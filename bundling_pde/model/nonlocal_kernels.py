@@ -93,6 +93,7 @@ def rotlet_local(
 def rotlet_local_jacobian(
     k, s, d0x, d0y, f0x, f0y, coef, rate, jgi, jgj, jw
 ):  # pragma: no cover
+    r"""Jacobian of :func:`rotlet_local` in the separation :math:`\mathbf d_0`."""
     dd0 = d0x * d0x + d0y * d0y
     m = rotlet_jacobian(d0x, d0y, dd0, 0.0, coef[1], 0, 0, 0, 0, ())
     _add_point_block(k, m, jgi, jgj)
@@ -147,6 +148,8 @@ def stokeslet_local(
 def stokeslet_local_jacobian(
     k, s, d0x, d0y, f0x, f0y, coef, rate, jgi, jgj, jw
 ):  # pragma: no cover
+    r"""Jacobian of :func:`stokeslet_local`: in the separation, and in the force
+    :math:`\mathbf F_j` (the weight of the bending of filament j)."""
     dd0 = d0x * d0x + d0y * d0y
     m = stokeslet_separation_jacobian(d0x, d0y, dd0, 0, 0, 0, 0, -f0x, -f0y, coef[4:])
     _add_point_block(k, m, jgi, jgj)
