@@ -99,7 +99,7 @@ def rotlet_local(
 def rotlet_local_jacobian(
     k, s, d0x, d0y, f0x, f0y, coef, rate, jgi, jgj, jw
 ):  # pragma: no cover
-    """Jacobian of :func:`rotlet_local`: the rotlet term's, added to the point block."""
+    r"""Jacobian of :func:`rotlet_local` in the separation :math:`\mathbf d_0`."""
     dd0 = d0x * d0x + d0y * d0y
     m = rotlet_jacobian(d0x, d0y, dd0, 0.0, coef[1], 0, 0, 0, 0, ())
     _add_point_block(k, m, jgi, jgj)
@@ -154,8 +154,8 @@ def stokeslet_local(
 def stokeslet_local_jacobian(
     k, s, d0x, d0y, f0x, f0y, coef, rate, jgi, jgj, jw
 ):  # pragma: no cover
-    """Jacobian of :func:`stokeslet_local`: the separation part to the point block,
-    the coupling coefficient to the weight of the neighbour's fourth derivative."""
+    r"""Jacobian of :func:`stokeslet_local`: in the separation, and in the force
+    :math:`\mathbf F_j` (the weight of the bending of filament j)."""
     dd0 = d0x * d0x + d0y * d0y
     m = stokeslet_separation_jacobian(d0x, d0y, dd0, 0, 0, 0, 0, -f0x, -f0y, coef[4:])
     _add_point_block(k, m, jgi, jgj)
@@ -496,7 +496,10 @@ def pair_kernel(rotlet_form: str, stokeslet_form: str, jacobian: bool):
 def _straight_kernel(at_target):
     """Pair kernel without a nonlocal remainder."""
 
-    @nb.njit(cache=True)
+    # not cache=True: numba's disk cache keys a closure by its code and the pickled
+    # cells, and the composed parts pickle alike, so one combination's machine code
+    # would be loaded for another (e.g. the rotlet left out after a Bu = 0 kernel)
+    @nb.njit
     def kernel(
         pi, pj, fj, s_grid, coef, xg, wg, max_len, rate, jgi, jgj, jw
     ):  # pragma: no cover
@@ -512,7 +515,10 @@ def _straight_kernel(at_target):
 def _quadrature_kernel(at_target, node_value, node_jacobian, scatter):
     """Pair kernel with the remainder of the nonlocal forms on graded panels."""
 
-    @nb.njit(cache=True)
+    # not cache=True: numba's disk cache keys a closure by its code and the pickled
+    # cells, and the composed parts pickle alike, so one combination's machine code
+    # would be loaded for another (e.g. the rotlet left out after a Bu = 0 kernel)
+    @nb.njit
     def kernel(
         pi, pj, fj, s_grid, coef, xg, wg, max_len, rate, jgi, jgj, jw
     ):  # pragma: no cover
