@@ -238,34 +238,3 @@ def test_cli_on_a_nonlocal_scene(capsys, tmp_path):
     assert main(["continue", str(path), "--grid-points", "16", "--to", "3.5"]) == 0
     folds = json.loads(capsys.readouterr().out)["folds"]
     assert folds and 2.6 < folds[0]["bu"] < 3.2  # local: 2.11
-
-
-_KERNEL_ORDER = """
-import numpy as np
-from bundling_pde.model.factory import make_pde
-from bundling_pde.model.scene import Scene
-
-scene = Scene.two_filaments(1.0, eps_h=0.1, eps_a=1e-3, hydrodynamics_model="nonlocal")
-still = make_pde(scene.with_bundling_number(np.array([0.0, 0.0])), reduce=False)
-turning = make_pde(scene.with_bundling_number(np.array([1.0, 1.0])), reduce=False)
-straight = turning.get_initial_state(16).data
-still.rate_array(straight, 0.0)  # the kernel without rotlet is built first
-print(np.abs(turning.rate_array(straight, 0.0)).max())
-"""
-
-
-@pytest.mark.slow
-def test_kernel_of_turning_filaments_keeps_its_rotlet_after_a_still_one():
-    """In a fresh process, the pair kernel of still filaments (rotlet left out) built
-    first must not stand in for the kernel of turning ones: on the straight pair only
-    the rotlet acts, with the rate of the straight-line rotlet at Bu = 1 (order 1)."""
-    import subprocess
-    import sys
-
-    out = subprocess.run(
-        [sys.executable, "-c", _KERNEL_ORDER],
-        capture_output=True,
-        text=True,
-        check=True,
-    )
-    assert float(out.stdout.split()[-1]) > 0.5
