@@ -491,6 +491,11 @@ def _filament_from_dict(k: int, fil) -> tuple[list[float], float]:
         raise ValueError(f"filament {k}: base must be [x, y] numbers, got {base}")
     if not _is_number(fil["bu"]):
         raise ValueError(f"filament {k}: bu must be a number, got {fil['bu']}")
+    if abs(fil["bu"]) > MAX_BUNDLING_NUMBER:
+        raise ValueError(
+            f"filament {k}: bu must lie in [-{MAX_BUNDLING_NUMBER:g}, "
+            f"{MAX_BUNDLING_NUMBER:g}], got {fil['bu']:g}"
+        )
     return [float(v) for v in base], float(fil["bu"])
 
 
