@@ -454,13 +454,15 @@ def _read_file(path: Path) -> tuple[dict, np.ndarray, np.ndarray]:
 
 def _read_retrying(path: Path) -> tuple[dict, np.ndarray, np.ndarray]:
     """:func:`_read_file`, retried for :data:`READ_RETRY` seconds while a writer
-    holds the file (a read can meet a state half written)."""
+    holds the file (a read can meet a state, or the file's header, half written)."""
     deadline = time.monotonic() + READ_RETRY
     while True:
         try:
+            _check_exists(path)
             return _read_file(path)
         except ValueError as err:
-            if "damaged" not in str(err) or time.monotonic() > deadline:
+            midway = "damaged" in str(err) or "not an HDF5 file" in str(err)
+            if not midway or time.monotonic() > deadline:
                 raise
             if not _being_written(path):
                 raise
@@ -501,7 +503,6 @@ def load_run(path: str | Path) -> StoredRun:
             bundling_pde
     """
     path = Path(path)
-    _check_exists(path)
     attrs, times, data = _read_retrying(path)
     status = attrs.get("status", "complete")
     if "scene" not in attrs:
