@@ -6,6 +6,8 @@ its one stderr line, figure clean-up, and py-pde's ``slow`` marker convention
 from __future__ import annotations
 
 import shutil
+import subprocess
+import time
 from pathlib import Path
 
 import numpy as np
@@ -77,3 +79,16 @@ def one_line(err: str, *words: str) -> str:
     for word in words:
         assert word in lines[0], lines[0]
     return lines[0]
+
+
+def wait_for(
+    path: Path, proc: subprocess.Popen, timeout: float = 90.0, *, settle: float = 0.0
+) -> None:
+    """Wait until `path` exists (the run of `proc` is stepping), then `settle` seconds
+    more (some steps and stored states)."""
+    start = time.monotonic()
+    while not path.exists():
+        assert proc.poll() is None, proc.communicate()
+        assert time.monotonic() - start < timeout, f"{path} never appeared"
+        time.sleep(0.05)
+    time.sleep(settle)

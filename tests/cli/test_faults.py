@@ -21,7 +21,7 @@ from pathlib import Path
 
 import numpy as np
 import pytest
-from conftest import ROOT, call, one_line
+from conftest import ROOT, call, one_line, wait_for
 
 from bundling_pde.io.storage import load_run
 from bundling_pde.model.operators import clamped_free_operators
@@ -73,16 +73,6 @@ def start_run(tmp_path: Path, out: Path, *extra: str) -> subprocess.Popen:
         stderr=subprocess.PIPE,
         text=True,
     )
-
-
-def wait_for(path: Path, proc: subprocess.Popen, timeout: float = 90.0) -> None:
-    """Wait until `path` exists (the run is stepping), then a little more."""
-    start = time.monotonic()
-    while not path.exists():
-        assert proc.poll() is None, proc.communicate()
-        assert time.monotonic() - start < timeout, f"{path} never appeared"
-        time.sleep(0.05)
-    time.sleep(1.0)  # some steps and stored states
 
 
 def open_while_written(path: Path, tries: int = 20):
@@ -164,7 +154,7 @@ def test_signal_stops_run_cleanly(tmp_path, capsys, sig, status):
     out = tmp_path / "run.h5"
     proc = start_run(tmp_path, out)
     partial = out.with_name("run.h5.partial")
-    wait_for(partial, proc)
+    wait_for(partial, proc, settle=1.0)
     with open_while_written(partial) as reader:  # a reader must not break the run
         seen = len(reader["times"])
         time.sleep(0.5)
@@ -190,7 +180,7 @@ def test_signal_stops_run_cleanly(tmp_path, capsys, sig, status):
 def test_concurrent_runs_second_refused(tmp_path, capsys):
     out = tmp_path / "run.h5"
     first = start_run(tmp_path, out, "--max-wall", "30")
-    wait_for(out.with_name("run.h5.lock"), first)
+    wait_for(out.with_name("run.h5.lock"), first, settle=1.0)
     code, stdout, err = call(
         capsys, "run", SCENE, "--t-end", 0.1, "--grid-points", 16, "--out", out
     )
@@ -216,7 +206,7 @@ def test_killed_writer_leaves_playable_partial_and_stale_lock(tmp_path, capsys):
     out = tmp_path / "run.h5"
     proc = start_run(tmp_path, out)
     partial = out.with_name("run.h5.partial")
-    wait_for(partial, proc)
+    wait_for(partial, proc, settle=1.0)
     proc.kill()
     proc.communicate(timeout=30)
     assert out.with_name("run.h5.lock").exists()

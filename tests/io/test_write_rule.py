@@ -26,7 +26,7 @@ from pathlib import Path
 import h5py
 import numpy as np
 import pytest
-from conftest import ROOT, call
+from conftest import ROOT, call, wait_for
 
 from bundling_pde.io import safe_write
 from bundling_pde.io.run_lock import RunLock
@@ -485,14 +485,6 @@ def start_run(tmp_path: Path, out: Path, *extra: str) -> subprocess.Popen:
         cwd=tmp_path, env=ENV, stdout=subprocess.PIPE, stderr=subprocess.PIPE,
         text=True,
     )  # fmt: skip
-
-
-def wait_for(path: Path, proc: subprocess.Popen, timeout: float = 90.0) -> None:
-    start = time.monotonic()
-    while not path.exists():
-        assert proc.poll() is None, proc.communicate()
-        assert time.monotonic() - start < timeout, f"{path} never appeared"
-        time.sleep(0.05)
 
 
 def test_reading_while_a_run_writes_never_fails(tmp_path):
