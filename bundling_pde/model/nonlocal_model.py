@@ -174,6 +174,17 @@ _NO_JACOBIAN = (np.zeros((1, 2, 2)), np.zeros((1, 1, 1, 1)), np.zeros((1, 1, 1, 
 """the Jacobian arrays a kernel built without its Jacobian is given (and ignores)"""
 
 
+def dense_jacobian(full: np.ndarray) -> sparse.csc_matrix:
+    """The Jacobian of a nonlocal model from its dense matrix `full` (every filament
+    is coupled to every other, so the pattern is the full matrix)."""
+    size = full.shape[0]
+    indptr = np.arange(0, size * size + 1, size)
+    indices = np.tile(np.arange(size), size)
+    return sparse.csc_matrix(
+        (full.ravel(order="F"), indices, indptr), shape=(size, size)
+    )
+
+
 def _form(value: str, name: str) -> str:
     """Check the form `value` of the kernel `name`."""
     if value not in KERNEL_FORMS:
@@ -375,12 +386,7 @@ class NonlocalPDE(BundlingPDE):
             return sparse.csc_matrix(
                 (full[rows, cols], (rows, cols)), shape=(size, size)
             )
-        # every filament is coupled to every other: the pattern is the full matrix
-        indptr = np.arange(0, size * size + 1, size)
-        indices = np.tile(np.arange(size), size)
-        return sparse.csc_matrix(
-            (full.ravel(order="F"), indices, indptr), shape=(size, size)
-        )
+        return dense_jacobian(full)
 
     def _banded_pattern(self, nf: int, n: int) -> tuple[np.ndarray, np.ndarray]:
         """Rows and columns of every entry within three points of the diagonal of
