@@ -1,95 +1,124 @@
-"""The nonlocal model (bundling_pde.model.nonlocal_model) against the local one: cost.
+"""The nonlocal model against the local one: CPU time of the same scene in the same form.
 
-Symmetric pair, eps_h = 0.1, eps_a = 1e-3, n = 128 (the targets of issue 15):
+Every row is one scene run in both models in this one process (n = 128 by default,
+the Rosenbrock-W solver at the defaults of ``solve_scene``, after a warm-up run that
+compiles the kernels), timed by ``time.process_time`` (CPU seconds of all threads).
+Runs are bounded by model time or by a steady-state residual, never by wall time, so
+the table is the same on a busy and an idle machine up to the noise of the timings.
+The goals are those of issue 20; the ratio is nonlocal time over local time:
 
-* one right-hand side and one Jacobian (best of five);
-* the steady state at Bu = 2 by Newton from straight (target < 2 s);
-* Bu = 30 from straight to steady (max |rate| < 1e-5) with the Rosenbrock solver
-  (target < 60 s);
-* the crossing fold by continuation from Bu = 1 (target < 60 s).
+* ``pair Bu=30 full``: the symmetric pair solved in full form, straight to steady;
+* ``ring N=6 Bu_j=40``: the six-filament ring to t = 0.5, nonlocal in its reduced
+  form (one filament and its images) against the local full ring (goal 2x), and
+  reduced against reduced;
+* ``N=6 one reversed``: the same ring with filament 1 counter-rotating, to t = 0.5;
+* ``three asymmetric``: the three filaments of Fig. 10 (eps_h = 0.3), to t = 0.5;
+* ``fold k=1``, ``fold k=3000``: the crossing fold of the pair by continuation from
+  Bu = 1 (goal 10x), at repulsion strength k = 1 and at our default calibration
+  k = 3000 (the paper gives no prefactor).
 
-Each is run once after a warm-up (compilation not counted); the machine is shared,
-so wall times are noisy.
-
-    python benchmarks/bench_nonlocal.py [--grid-points 128]
+    python benchmarks/bench_nonlocal.py [--grid-points 128] [--only NAME ...]
 """
 
 from __future__ import annotations
 
 import argparse
+import os
 import time
 
-import numpy as np
-
 from bundling_pde.analysis.continuation import continue_branch
-from bundling_pde.model.factory import make_pde
-from bundling_pde.model.scene import Scene
-from bundling_pde.numerics.newton import newton_steady_state
-from bundling_pde.solve.scene import steady_state
+from bundling_pde.model.scene import Repulsion, Scene
+from bundling_pde.solve.scene import solve_scene, steady_state
+
+RING = Scene.ring(6, 40.0)
+REVERSED = RING.with_bundling_number([-40.0] + [40.0] * 5)
+ASYMMETRIC = Scene([[0, -1 / 6], [0, 5 / 6], [0, 1 / 6]], 30.0, eps_h=0.3)
 
 
-def timed(fn):
-    start = time.perf_counter()
-    out = fn()
-    return time.perf_counter() - start, out
+def model(scene: Scene, name: str) -> Scene:
+    """`scene` in the hydrodynamics model `name` (``local`` or ``nonlocal``)."""
+    data = scene.to_dict()
+    data["hydrodynamics"] = {**data.get("hydrodynamics", {}), "model": name}
+    return Scene.from_dict(data)
 
 
-def measure(model: str, n: int) -> dict:
-    """Wall times and results for one model on `n` points."""
-    scene = Scene.two_filaments(2.0, hydrodynamics_model=model)
-    eq = make_pde(scene, reduce=False)
-    state = eq.get_initial_state(n)
-    data = np.array(state.data) + 0.01 * np.sin(np.arange(n) / n)
-    eq.rate_array(data)
-    eq.jacobian(data)  # warm-up: compile
-    rate = min(timed(lambda: eq.rate_array(data))[0] for _ in range(5))
-    jac = min(timed(lambda: eq.jacobian(data))[0] for _ in range(5))
-    wall_s, (st, info) = timed(lambda: newton_steady_state(eq, state, xtol=1e-9))
-    e_b = float(eq.bending_energy(st)[0])
-    wall_r, run = timed(
-        lambda: steady_state(
-            scene.with_bundling_number(30.0), grid_points=n, reduce=False, tol=1e-5
-        )
+def to_steady(scene, n, reduce):
+    run = steady_state(scene, grid_points=n, reduce=reduce, tol=1e-5)
+    return f"t={run.t:.3g} steps={run.info['solver']['steps']}"
+
+
+def to_time(scene, n, reduce, t_end=0.5):
+    run = solve_scene(scene, t_end, grid_points=n, reduce=reduce, interval=t_end)
+    return f"steps={run.info['solver']['steps']}"
+
+
+def fold(scene, n, reduce):
+    branch = continue_branch(
+        scene.with_bundling_number(1.0),
+        bu_start=1.0,
+        bu_max=4.0,
+        max_folds=1,
+        grid_points=n,
+        reduce=reduce,
+        num_eigenvalues=1,
     )
-    wall_c, branch = timed(
-        lambda: continue_branch(
-            scene.with_bundling_number(1.0),
-            bu_start=1.0,
-            bu_max=4.0,
-            max_folds=1,
-            grid_points=n,
-            reduce=False,
-            num_eigenvalues=1,
-        )
+    bu = branch.folds[0].bu if branch.folds else float("nan")
+    return f"fold Bu={bu:.6g} points={len(branch.bu)}"
+
+
+PAIR = Scene.two_filaments(30.0)
+SOFT = Scene.two_filaments(1.0, repulsion=Repulsion(strength=1))
+CASES = {
+    # name: (run, scene, reduce of the local run, reduce of the nonlocal run, goal)
+    "pair Bu=30 full": (to_steady, PAIR, False, False, 8.0),
+    "pair Bu=30 reduced": (to_steady, PAIR, True, True, None),
+    "ring N=6 Bu_j=40 (nonlocal reduced / local full)": (to_time, RING, False, None, 2),
+    "ring N=6 Bu_j=40 reduced": (to_time, RING, True, None, None),
+    "ring N=6 Bu_j=40 full": (to_time, RING, False, False, 8.0),
+    "N=6 one reversed": (to_time, REVERSED, None, None, 8.0),
+    "three asymmetric": (to_time, ASYMMETRIC, None, None, 8.0),
+    "fold k=1": (fold, SOFT, None, None, 10.0),
+    "fold k=3000": (fold, Scene.two_filaments(1.0), None, None, 10.0),
+}
+
+
+def cpu(fn, *args):
+    start = time.process_time()
+    out = fn(*args)
+    return time.process_time() - start, out
+
+
+def main(n: int = 128, only=None) -> list[dict]:
+    """One row per case: CPU seconds of both models, their ratio and the goal."""
+    solve_scene(model(PAIR, "nonlocal"), 1e-3, grid_points=n, reduce=False)  # compile
+    solve_scene(model(RING, "nonlocal"), 1e-3, grid_points=n)
+    rows = []
+    for name, (run, scene, red_loc, red_nl, goal) in CASES.items():
+        if only and name not in only:
+            continue
+        t_loc, out_loc = cpu(run, model(scene, "local"), n, red_loc)
+        t_nl, out_nl = cpu(run, model(scene, "nonlocal"), n, red_nl)
+        rows.append(dict(case=name, local=t_loc, nonlocal_=t_nl, ratio=t_nl / t_loc,
+                         goal=goal, local_run=out_loc, nonlocal_run=out_nl))  # fmt: skip
+        print(_row(rows[-1]), flush=True)
+    return rows
+
+
+def _row(r: dict) -> str:
+    goal = "" if r["goal"] is None else f"<= {r['goal']:g}"
+    met = "" if r["goal"] is None else ("yes" if r["ratio"] <= r["goal"] else "no")
+    return (
+        f"| {r['case']} | {r['local']:.2f} | {r['nonlocal_']:.2f} | {r['ratio']:.1f} | "
+        f"{goal} | {met} | {r['local_run']}; {r['nonlocal_run']} |"
     )
-    summary = run.summary()
-    return {
-        "rate_ms": 1e3 * rate,
-        "jacobian_ms": 1e3 * jac,
-        "steady_bu2_s": wall_s,
-        "steady_bu2_newton_iterations": info["iterations"],
-        "steady_bu2_E_b": e_b,
-        "bu30_run_s": wall_r,
-        "bu30_t_steady": summary["t"],
-        "bu30_regime": summary["regime"],
-        "bu30_E_b": summary["bending_energy"][0],
-        "fold_s": wall_c,
-        "fold_bu": branch.folds[0].bu if branch.folds else float("nan"),
-    }
-
-
-def main(grid_points: int = 128) -> dict:
-    return {m: measure(m, grid_points) for m in ("local", "nonlocal")}
 
 
 if __name__ == "__main__":
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--grid-points", type=int, default=128)
+    parser.add_argument("--only", nargs="*", default=None)
     args = parser.parse_args()
-    res = main(args.grid_points)
-    keys = list(res["local"])
-    print(f"{'':32s} {'local':>12s} {'nonlocal':>12s}")
-    for k in keys:
-        row = [res[m][k] for m in ("local", "nonlocal")]
-        cells = [f"{v:12.4g}" if isinstance(v, float) else f"{v!s:>12s}" for v in row]
-        print(f"{k:32s} {' '.join(cells)}")
+    print(f"n = {args.grid_points}, load {os.getloadavg()[0]:.1f}")
+    print("| case | local CPU s | nonlocal CPU s | ratio | goal | met | runs |")
+    print("|---|---:|---:|---:|---|---|---|")
+    main(args.grid_points, args.only)

@@ -63,8 +63,12 @@ class _Parser(argparse.ArgumentParser):
         raise _UsageError(message)
 
 
-class _UsageError(Exception):
+class _UsageError(ValueError):
     pass
+
+
+_ERRORS = (ValueError, TypeError, MemoryError, OSError, RuntimeError, ArithmeticError)
+"""tuple: the errors a command reports in one line (:func:`_report`)"""
 
 
 def _positive_int(name: str, minimum: int):
@@ -210,10 +214,7 @@ def _add_steady(sub) -> None:
 
 
 def _add_continue(sub) -> None:
-    p = sub.add_parser(
-        "continue",
-        help="continue steady states in Bu, find folds (JSON: folds, branch)",
-    )
+    p = sub.add_parser("continue", help="steady states along Bu and their folds")
     _add_scene_options(p, bu=False)
     p.add_argument(
         "--bu-start",
@@ -232,9 +233,7 @@ def _add_continue(sub) -> None:
 
 
 def _add_show(sub) -> None:
-    p = sub.add_parser(
-        "show", help="draw a scene (bases, Bu signs, h0, L) before running it"
-    )
+    p = sub.add_parser("show", help="draw a scene (bases, Bu signs, h0, L)")
     p.add_argument("scene", help="TOML scene file")
     p.add_argument(
         "--out",
@@ -271,9 +270,7 @@ def _add_play(sub) -> None:
 
 
 def _add_study(sub) -> None:
-    p = sub.add_parser(
-        "study", help="run a parameter study file on Dask (resumable): results.csv"
-    )
+    p = sub.add_parser("study", help="run a study file on Dask: results.csv")
     p.add_argument("study", help="TOML study file (task, scene, options, grid)")
     p.add_argument("--out", required=True, help="folder for results.csv")
     where = p.add_mutually_exclusive_group()
@@ -450,9 +447,7 @@ def _cmd_play(args, monitor) -> tuple[dict, None]:
     from .io.playback import add_views, default_out_dir, play, view_targets
 
     if args.html and Path(args.html).is_dir():
-        raise _UsageError(
-            f"--html must be the page's file name, {args.html} is a folder"
-        )
+        raise _UsageError(f"--html must be a file, {args.html} is a folder")
     if args.vtk and Path(args.vtk).exists() and not Path(args.vtk).is_dir():
         raise _UsageError(f"--vtk must be a folder, {args.vtk} is a file")
     views = {"html": args.html, "vtk": args.vtk, "overwrite": args.force}
@@ -541,24 +536,29 @@ def _main(argv, monitor) -> int:
         monitor.set_max_wall(getattr(args, "max_wall", None))
         result, stopped = COMMANDS[args.command](args, monitor)
         text = json.dumps(strict_json(result), allow_nan=False)
-    except _UsageError as err:
-        return _fail(f"error: {err}", EXIT_USAGE)
-    except (ValueError, TypeError) as err:
-        err = _flag_words(err, getattr(args, "command", None))
-        return _fail(f"error: {err}", EXIT_USAGE)
-    except MemoryError as err:
-        return _fail(f"error: out of memory: {err}", EXIT_USAGE)
-    except OSError as err:  # file-system errors (and h5py's) are input errors
-        err = _flag_words(err, None)
-        return _fail(f"error: {_os_error(err)}", EXIT_USAGE)
-    except (RuntimeError, ArithmeticError) as err:  # e.g. SolverInstability
-        return _fail(f"run failed: {err}", EXIT_FAILED)
+    except _ERRORS as err:
+        if (sig := monitor.reason) in EXIT_SIGNAL:  # surfaced as another error
+            return _fail(f"interrupted ({sig})", EXIT_SIGNAL[sig])
+        return _report(err, args)
     sys.stdout.write(text + "\n")
     sys.stdout.flush()
     if stopped is not None:
         print(stopped.message(), file=sys.stderr)
         return stopped.status
     return 0
+
+
+def _report(err: Exception, args) -> int:
+    """The one line and exit status of an error of a command."""
+    if isinstance(err, (ValueError, TypeError)) and not isinstance(err, _UsageError):
+        err = _flag_words(err, getattr(args, "command", None))
+    elif isinstance(err, MemoryError):
+        err = f"out of memory: {err}"
+    elif isinstance(err, OSError):  # file-system errors (and h5py's) are input errors
+        err = _os_error(_flag_words(err, None))
+    elif isinstance(err, (RuntimeError, ArithmeticError)):  # e.g. SolverInstability
+        return _fail(f"run failed: {err}", EXIT_FAILED)
+    return _fail(f"error: {err}", EXIT_USAGE)
 
 
 def _log_notes_to_stderr() -> None:

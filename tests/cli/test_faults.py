@@ -177,6 +177,33 @@ def test_signal_stops_run_cleanly(tmp_path, capsys, sig, status):
     assert sorted(p.name for p in tmp_path.iterdir()) == ["pics", "run.h5"]
 
 
+@pytest.mark.parametrize(
+    ("reason", "error", "status", "text"),
+    [
+        ("SIGTERM", OSError(32, "Broken pipe"), 143, "interrupted (SIGTERM)"),
+        ("SIGINT", RuntimeError("ffmpeg died"), 130, "interrupted (SIGINT)"),
+        (None, OSError(32, "Broken pipe"), 2, "error: Broken pipe"),
+        ("max_wall", RuntimeError("x"), 1, "run failed: x"),
+    ],
+)
+def test_signal_surfacing_as_another_error_is_an_interrupt(
+    monkeypatch, capsys, reason, error, status, text
+):
+    """A signal can break a write (ffmpeg's pipe) before the command sees it: once
+    the monitor holds a signal, the command reports the interrupt, whatever the error."""
+    from bundling_pde import cli
+
+    def command(args, monitor):
+        if reason:
+            monitor.request_stop(reason)
+        raise error
+
+    monkeypatch.setitem(cli.COMMANDS, "show", command)
+    code = cli.main(["show", "scene.toml"])
+    assert code == status
+    assert capsys.readouterr().err == f"bundling-pde: {text}\n"
+
+
 def test_concurrent_runs_second_refused(tmp_path, capsys):
     out = tmp_path / "run.h5"
     first = start_run(tmp_path, out, "--max-wall", "30")
