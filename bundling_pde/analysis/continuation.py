@@ -9,8 +9,10 @@ or :math:`\mathrm{Bu}_k = p` (one filament, the others fixed)
     f(\mathbf{u}, p) = (1 - p)\, f_0(\mathbf{u}) + p\, f_1(\mathbf{u}), \qquad
     f_p = f_1 - f_0,
 
-with :math:`f_0, f_1` the right-hand sides at :math:`p = 0` and :math:`p = 1`, and
-the same for the sparse analytic Jacobian :math:`J = \partial_{\mathbf u} f`. The
+with :math:`f_0, f_1` the right-hand sides at :math:`p = 0` and :math:`p = 1`.
+:math:`f` and the analytic Jacobian :math:`J = \partial_{\mathbf u} f` are evaluated
+by one PDE whose Bundling numbers are set to those at :math:`p` (one evaluation of the
+model each, which matters for the nonlocal integrals), :math:`f_p` from both. The
 family is continued by the generic pseudo-arclength method of
 :mod:`bundling_pde.numerics.continuation` (bordered system, tangent predictor, Newton
 corrector, step control, fold detection and refinement), with the :math:`M` grid
@@ -120,6 +122,7 @@ class BundlingFamily:
         self.eq1 = make_pde(scene1, reduce=reduce)
         reduced = self.eq1.reduced
         self.eq0 = make_pde(scene.with_bundling_number(offset), reduce=reduced)
+        self.eq = make_pde(scene1, reduce=reduced)  # at the p of each evaluation
         self.reduced = reduced
         self.grid = make_grid(grid_points)
         self.shape = self.eq1.get_initial_state(self.grid).data.shape
@@ -139,12 +142,15 @@ class BundlingFamily:
         """The flattened straight state."""
         return np.array(self.eq1.get_initial_state(self.grid).data).reshape(-1)
 
+    def at(self, p: float):
+        """The PDE at parameter `p` (one PDE whose Bundling numbers are set in place:
+        one evaluation of the model per residual or Jacobian)."""
+        self.eq.set_bundling_numbers(self.bundling_numbers(p))
+        return self.eq
+
     def residual(self, u: np.ndarray, p: float) -> np.ndarray:
         """:math:`f(\\mathbf u, p)` of the flattened state."""
-        data = u.reshape(self.shape)
-        f0 = self.eq0.rate_array(data, 0.0)
-        f1 = self.eq1.rate_array(data, 0.0)
-        return ((1 - p) * f0 + p * f1).reshape(-1)
+        return self.at(p).rate_array(u.reshape(self.shape), 0.0).reshape(-1)
 
     def derivative_p(self, u: np.ndarray) -> np.ndarray:
         """:math:`f_p = f_1 - f_0` (exact: f is affine in p)."""
@@ -155,10 +161,7 @@ class BundlingFamily:
 
     def jacobian(self, u: np.ndarray, p: float) -> sparse.csc_matrix:
         """Sparse :math:`J(\\mathbf u, p)`."""
-        data = u.reshape(self.shape)
-        j0 = self.eq0.jacobian(data)
-        j1 = self.eq1.jacobian(data)
-        return sparse.csc_matrix((1 - p) * j0 + p * j1)
+        return sparse.csc_matrix(self.at(p).jacobian(u.reshape(self.shape)))
 
     def tolerance(self, u: np.ndarray, tol: float) -> float:
         """Residual target: `tol`, raised to the round-off floor of the fourth

@@ -175,6 +175,25 @@ class FilamentPDE(PDEBase):
         protocol's piece in force at `t`)."""
         return protocol_value(self._bu_times, self._bu_values, float(t))
 
+    def set_bundling_numbers(self, bundling_numbers) -> None:
+        """Set every filament's constant Bundling number in place, so that one PDE
+        serves a family of steady problems (a continuation in Bu); the compiled
+        kernels see the new values. The terms stay those of the scene it was built
+        for (build it for nonzero Bu to keep the rotlet).
+
+        Raises:
+            ValueError: for a PDE with a protocol, or values of the wrong shape
+        """
+        if self.protocol is not None:
+            raise ValueError("bundling_numbers: this PDE follows a protocol")
+        values = np.asarray(bundling_numbers, dtype=float)
+        if values.shape != self._bu_values[0].shape or not np.isfinite(values).all():
+            raise ValueError(
+                f"bundling_numbers must be {self._bu_values.shape[1]} finite values, "
+                f"got {bundling_numbers!r}"
+            )
+        self._bu_values[0] = values
+
     # -- state -----------------------------------------------------------------------
     def get_initial_state(self, grid: CartesianGrid | int) -> FieldCollection:
         """The straight start on `grid` (a grid or its number of points)."""

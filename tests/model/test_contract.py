@@ -20,6 +20,7 @@ from bundling_pde.model.base import FilamentPDE
 from bundling_pde.model.factory import make_pde
 from bundling_pde.model.full import BundlingPDE
 from bundling_pde.model.nonlocal_model import NonlocalPDE
+from bundling_pde.model.protocols import RotationProtocol
 from bundling_pde.model.ring import RingPDE
 from bundling_pde.model.scene import Scene
 from bundling_pde.numerics.newton import newton_steady_state
@@ -78,6 +79,35 @@ def test_jacobian_matches_finite_differences(kind, rng):
         down = eq.rate_array((y - step).reshape(state.data.shape), 0.0)
         fd[:, k] = (up - down).ravel() / (2 * eps)
     assert np.abs(jac - fd).max() < 1e-6 * np.abs(fd).max()
+
+
+@pytest.mark.parametrize("kind", sorted(MODELS))
+def test_bundling_numbers_set_in_place_equal_a_pde_built_at_them(kind, rng):
+    """One PDE serves a continuation: Bu set in place gives the rate, the Jacobian
+    and the compiled rate of the PDE built at that Bu; a protocol refuses it."""
+    eq, other = MODELS[kind](30.0), MODELS[kind](-3.5)
+    state = bent_state(eq, 16, rng)
+    before = eq.rate_array(state.data)
+    eq.set_bundling_numbers([-3.5] * eq.scene.num_filaments)
+    assert np.abs(eq.rate_array(state.data) - before).max() > 1.0  # it moved
+    np.testing.assert_allclose(
+        eq.rate_array(state.data), other.rate_array(state.data), rtol=0, atol=1e-12
+    )
+    dense = [m.toarray() if hasattr(m, "toarray") else np.asarray(m)
+             for m in (eq.jacobian(state.data), other.jacobian(state.data))]  # fmt: skip
+    np.testing.assert_allclose(dense[0], dense[1], rtol=0, atol=1e-12)
+    if kind != "nonlocal":  # the compiled kernels read the same table
+        fast = eq.make_evolution_rate(state, "numba")
+        np.testing.assert_allclose(
+            fast(state.data, 0.0), other.rate_array(state.data), rtol=1e-12, atol=1e-9
+        )
+    with pytest.raises(ValueError, match="bundling_numbers must be 2 finite"):
+        eq.set_bundling_numbers([1.0, np.nan])
+    driven = BundlingPDE(
+        Scene.two_filaments(1.0), protocol=RotationProtocol([0, 1], [[1, 1], [2, 2]])
+    )
+    with pytest.raises(ValueError, match="follows a protocol"):
+        driven.set_bundling_numbers([2.0, 2.0])
 
 
 @pytest.mark.parametrize("kind", sorted(MODELS))
