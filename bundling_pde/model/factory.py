@@ -2,10 +2,12 @@
 need" is decided.
 
 A symmetric ring of identical filaments (the paper's pair included) is solved as one
-filament with the reduced equation (:class:`~bundling_pde.model.ring.RingPDE`); any other
-scene with the full :class:`~bundling_pde.model.full.BundlingPDE`. Terms that are off in
-the scene (repulsion, bending coupling) are skipped inside the PDE. A new model is one
-more branch here.
+filament with the reduced equation (:class:`~bundling_pde.model.ring.RingPDE`, or in the
+nonlocal model :class:`~bundling_pde.model.nonlocal_ring.NonlocalRingPDE`); any other
+scene with the full :class:`~bundling_pde.model.full.BundlingPDE` (nonlocal:
+:class:`~bundling_pde.model.nonlocal_model.NonlocalPDE`). Terms that are off in the
+scene (repulsion, bending coupling) are skipped inside the PDE. A new model is one more
+branch here.
 
 .. autosummary::
    :nosignatures:
@@ -29,30 +31,38 @@ DEFAULT_GRID_POINTS = 128
 def make_pde(scene: Scene, *, reduce: bool | None = None, protocol=None) -> FilamentPDE:
     """The PDE for `scene`: the reduced ring equation when it applies.
 
+    In the local model (the scene's ``hydrodynamics_model``) a symmetric ring is a
+    :class:`~bundling_pde.model.ring.RingPDE`, any other scene a
+    :class:`~bundling_pde.model.full.BundlingPDE`; in the nonlocal model (and its
+    variants) a :class:`~bundling_pde.model.nonlocal_ring.NonlocalRingPDE` and a
+    :class:`~bundling_pde.model.nonlocal_model.NonlocalPDE`.
+
     Args:
         scene (:class:`~bundling_pde.model.scene.Scene`): the scene
         reduce (bool or None): `None` reduces whenever the scene is a symmetric ring;
             `True` insists (error if it is not); `False` always solves in full
         protocol (optional): Bundling numbers over time (see
             :class:`~bundling_pde.model.base.FilamentPDE`); a protocol that gives the
-            filaments different values is solved in full
+            filaments different values is solved in full; the nonlocal model takes
+            none
     """
     if not isinstance(scene, Scene):
         raise TypeError("scene must be a bundling_pde.Scene")
-    if scene.hydrodynamics_model != "local":
-        if reduce:
-            raise ValueError("reduce: the nonlocal model has no reduced ring form")
-        if protocol is not None:
-            raise ValueError("protocol: the nonlocal model takes constant Bu only")
-        from .nonlocal_model import NonlocalPDE
-
-        return NonlocalPDE(scene)
-    ring = scene.ring_symmetry() >= 2  # decided here, once (RingPDE trusts it)
+    ring = scene.ring_symmetry() >= 2  # decided here, once (the ring PDEs trust it)
     if reduce and not ring:
         raise ValueError(
             "reduce=True needs a symmetric ring: N >= 2 identical filaments evenly on "
             "the circle of diameter 1 about the origin (see Scene.ring)"
         )
+    if scene.hydrodynamics_model != "local":
+        if protocol is not None:
+            raise ValueError("protocol: the nonlocal model takes constant Bu only")
+        from .nonlocal_model import NonlocalPDE
+        from .nonlocal_ring import NonlocalRingPDE
+
+        if ring and reduce is not False:
+            return NonlocalRingPDE(scene)
+        return NonlocalPDE(scene)
     if reduce is None:
         reduce = ring and (protocol is None or not _unequal(protocol))
     if reduce:

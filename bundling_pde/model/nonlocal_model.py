@@ -252,35 +252,41 @@ class NonlocalPDE(BundlingPDE):
         """Run the pair kernel over every ordered pair (i, j), i != j.
 
         Returns the hydrodynamic rate (N, 2, n) and, with `jac`, lists of blocks."""
-        nf, _, n = pos.shape
-        s_grid = cell_centres(n)
-        scene = self.scene
+        nf = pos.shape[0]
         rate = np.zeros_like(pos)
         blocks = []
         for i in range(nf):
             for j in range(nf):
                 if i == j:
                     continue
-                # no rotlet of a still filament
-                rotlet = self.rotlet if bu[j] != 0 else "off"
-                kernel = pair_kernel(rotlet, self.stokeslet, jac)
-                arrays = _NO_JACOBIAN
-                if jac:
-                    arrays = (np.zeros((n, 2, 2)), *np.zeros((2, 2, n, 2, n)))
-                kernel(
-                    pos[i],
-                    pos[j],
-                    force[j],
-                    s_grid,
-                    _coefficients(float(bu[j]), scene.eps_a, scene.eps_h),
-                    *self._gl,
-                    self.max_panel / n,
-                    rate[i],
-                    *arrays,
+                arrays = self._pair_flow(
+                    pos[i], pos[j], force[j], bu[j], rate[i], jac=jac
                 )
                 if jac:
                     blocks.append((i, j, *arrays))
         return rate, blocks
+
+    def _pair_flow(self, pos_i, pos_j, force_j, bu_j: float, out, *, jac: bool):
+        """Add the flow of filament j at filament i to `out` (2, n) by one call of the
+        pair kernel; with `jac` return its Jacobian arrays ``(jgi, jgj, jw)``."""
+        n = pos_i.shape[-1]
+        rotlet = self.rotlet if bu_j != 0 else "off"  # no rotlet of a still filament
+        kernel = pair_kernel(rotlet, self.stokeslet, jac)
+        arrays = _NO_JACOBIAN
+        if jac:
+            arrays = (np.zeros((n, 2, 2)), *np.zeros((2, 2, n, 2, n)))
+        kernel(
+            pos_i,
+            pos_j,
+            force_j,
+            cell_centres(n),
+            _coefficients(float(bu_j), self.scene.eps_a, self.scene.eps_h),
+            *self._gl,
+            self.max_panel / n,
+            out,
+            *arrays,
+        )
+        return arrays if jac else None
 
     def rate_array(self, data: np.ndarray, t: float = 0) -> np.ndarray:
         """The right-hand side on a raw state array (shape of ``state.data``)."""
@@ -380,9 +386,15 @@ class NonlocalPDE(BundlingPDE):
                         add_diag(pa, c, pb, c2, -g)
                         add_diag(pb, c, pb, c2, g)
                         add_diag(pb, c, pa, c2, -g)
+        return self._jacobian_matrix(full, nf, n)
+
+    def _jacobian_matrix(self, full: np.ndarray, nf: int, n: int) -> sparse.spmatrix:
+        """The Jacobian from its dense values `full` on `nf` filaments of `n` points:
+        banded when no kernel is ``nonlocal``, else :func:`dense_jacobian`."""
         if "nonlocal" not in (self.rotlet, self.stokeslet):
             # local and straight-line forms couple only the fourth difference's bands
             rows, cols = self._banded_pattern(nf, n)
+            size = full.shape[0]
             return sparse.csc_matrix(
                 (full[rows, cols], (rows, cols)), shape=(size, size)
             )
@@ -400,6 +412,10 @@ class NonlocalPDE(BundlingPDE):
         return self._cache[key]
 
     # -- diagnostics --------------------------------------------------------------------
+    def _local_model(self) -> BundlingPDE:
+        """The local model of the same scene (for :meth:`local_model_error`)."""
+        return BundlingPDE(self.scene)
+
     def local_model_error(self, data: np.ndarray, *, newton: bool = True) -> dict:
         r"""How far the local model is from this one at a state of the local model.
 
@@ -414,11 +430,11 @@ class NonlocalPDE(BundlingPDE):
         scene = self.scene
         data = np.asarray(data, dtype=float)
         n = data.shape[-1]
-        local = BundlingPDE(scene)
-        f_loc = local.rate_array(data)
+        f_loc = self._local_model().rate_array(data)
         f_nl = self.rate_array(data)
-        pos = data.reshape(scene.num_filaments, 2, n)
-        d4r = clamped_free_operators(n).fourth_derivative(pos, scene.bases)
+        pos = data.reshape(self.num_stored, 2, n)
+        bases = scene.bases[: self.num_stored]
+        d4r = clamped_free_operators(n).fourth_derivative(pos, bases)
         hydro_loc = f_loc.reshape(pos.shape) + d4r
         scale = max(float(np.abs(hydro_loc).max()), 1e-300)
         out = {
@@ -428,7 +444,7 @@ class NonlocalPDE(BundlingPDE):
         if not newton:
             return out
         delta = spsolve(self.jacobian(data), -f_nl.reshape(-1)).reshape(pos.shape)
-        disp = max(float(np.abs(pos - scene.bases[:, :, None]).max()), 1e-300)
+        disp = max(float(np.abs(pos - bases[:, :, None]).max()), 1e-300)
         tips = clamped_free_operators(n).tip_value(delta)
         out["state_shift"] = float(np.abs(delta).max()) / disp
         out["tip_shift"] = float(np.abs(tips).max())

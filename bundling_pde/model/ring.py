@@ -24,6 +24,9 @@ holds only filament 1 (labels ``x1, y1``); :meth:`RingPDE.expand` rebuilds the o
    :nosignatures:
 
    RingPDE
+   RingSymmetry
+   ring_rotations
+   repulsion_ring_sum
    beta_n
    ring_pair_terms
    ring_rate_kernel
@@ -73,13 +76,65 @@ def ring_pair_terms(scene: Scene) -> tuple[PairTerm, ...]:
     return tuple(terms)
 
 
-def _repulsion_ring_sum(num_filaments: int, q: float) -> float:
+def repulsion_ring_sum(num_filaments: int, q: float) -> float:
+    r""":math:`S_N` of the module docstring: the repulsion of the ring's N - 1 images
+    on filament 1 is :math:`S_N` times that of one partner at the centre."""
     phi = 2 * np.pi * np.arange(1, num_filaments) / num_filaments
     w2 = 2 - 2 * np.cos(phi)
     return float(np.sum((1 - np.cos(phi)) * w2 ** (-(q + 2) / 2)))
 
 
-class RingPDE(FilamentPDE):
+def ring_rotations(num_filaments: int) -> np.ndarray:
+    r"""The rotations :math:`R_j` by :math:`(j-1)\theta` that turn filament 1 onto
+    filament j of a ring, shape (N, 2, 2)."""
+    theta = 2 * np.pi * np.arange(num_filaments) / num_filaments
+    c, s = np.cos(theta), np.sin(theta)
+    return np.moveaxis(np.array([[c, -s], [s, c]]), -1, 0)
+
+
+class RingSymmetry:
+    r"""The geometry every reduced ring PDE shares: the state holds filament 1, and
+    filament j is filament 1 turned by :math:`R_j` (:func:`ring_rotations`).
+
+    Mixed in before a :class:`~bundling_pde.model.base.FilamentPDE` subclass, whose
+    ``__init__`` calls :meth:`_set_ring`.
+    """
+
+    stored_filaments = 1
+
+    def _set_ring(self, num_filaments: int) -> None:
+        """Store N and the rotations of the ring of `num_filaments` filaments."""
+        self.num_filaments = num_filaments
+        self._rotations = ring_rotations(num_filaments)
+
+    def filament_positions(self, state: FieldCollection) -> np.ndarray:
+        """Positions of all N filaments, shape (N, 2, n), by rotating filament 1."""
+        return self._positions_of(state.data, self.num_filaments)
+
+    def expand(self, state: FieldCollection) -> FieldCollection:
+        """The full N-filament state (labels ``x1, y1, ..., xN, yN``)."""
+        pos = self.filament_positions(state)
+        fields = [
+            ScalarField(state.grid, pos[k, c], label=f"{'xy'[c]}{k + 1}")
+            for k in range(self.num_filaments)
+            for c in range(2)
+        ]
+        return FieldCollection(fields)
+
+    def _positions_of(self, state_data: np.ndarray, count: int = 2) -> np.ndarray:
+        r"""Positions (count, 2, n) of filaments 1 to `count`.
+
+        The default, 2, is what the guards need: every separation in the ring,
+        :math:`\mathbf{r}_1 - \mathbf{r}_j = (I - R_j)\,\mathbf{r}_1`, is a scaled
+        rotation of :math:`\mathbf{r}_1`, so all pairs touch or pass through each
+        other together with the adjacent one, which is the closest."""
+        return self._rotations[:count] @ np.asarray(state_data).reshape(2, -1)
+
+    def _guard_positions(self, state_data: np.ndarray) -> np.ndarray:
+        return self._positions_of(state_data)
+
+
+class RingPDE(RingSymmetry, FilamentPDE):
     r"""Filament 1 of a symmetric ring of N identical filaments (Eq. ``eq:finalN``).
 
     .. math::
@@ -104,44 +159,25 @@ class RingPDE(FilamentPDE):
             same value, or the ring is no longer symmetric
     """
 
-    stored_filaments = 1
-
     def __init__(self, scene: Scene, *, protocol=None):
         super().__init__(scene, protocol=protocol)
         num = scene.num_filaments  # a ring: make_pde decided (Scene.ring_symmetry)
         if np.ptp(self._bu_values, axis=1).max() > 0:
             raise ValueError("protocol: a ring needs the same Bu on every filament")
-        self.num_filaments = num
+        self._set_ring(num)
         self.beta = beta_n(num)
         self._rotlet_factor = (num - 1) / 2  # rotlet coefficient per unit Bu
-        self._rep_amp *= _repulsion_ring_sum(num, self._rep_q)  # summed over the ring
+        self._rep_amp *= repulsion_ring_sum(num, self._rep_q)  # summed over the ring
         self._base = np.ascontiguousarray(scene.bases[:1])
         self.terms = ring_pair_terms(scene)
         self._term_rate = chain(tuple(term.rate for term in self.terms))
         self._term_jacobian = chain(
             tuple(term.jacobian for term in self.terms), jacobian=True
         )
-        theta = 2 * np.pi * np.arange(num) / num
-        c, s = np.cos(theta), np.sin(theta)
-        self._rotations = np.moveaxis(np.array([[c, -s], [s, c]]), -1, 0)  # (N, 2, 2)
-
-    def filament_positions(self, state: FieldCollection) -> np.ndarray:
-        """Positions of all N filaments, shape (N, 2, n), by rotating filament 1."""
-        return self._positions_of(state.data, self.num_filaments)
 
     @property
     def _params(self) -> tuple:
         return tuple(self.term_parameters(term) for term in self.terms)
-
-    def expand(self, state: FieldCollection) -> FieldCollection:
-        """The full N-filament state (labels ``x1, y1, ..., xN, yN``)."""
-        pos = self.filament_positions(state)
-        fields = [
-            ScalarField(state.grid, pos[k, c], label=f"{'xy'[c]}{k + 1}")
-            for k in range(self.num_filaments)
-            for c in range(2)
-        ]
-        return FieldCollection(fields)
 
     def _rotlet(self, t: float) -> float:
         """Rotlet coefficient (N - 1) Bu / 2 at time `t`."""
@@ -215,18 +251,6 @@ class RingPDE(FilamentPDE):
             )
             self._cache[key] = (pattern, d4)
         return self._cache[key]
-
-    def _positions_of(self, state_data: np.ndarray, count: int = 2) -> np.ndarray:
-        r"""Positions (count, 2, n) of filaments 1 to `count`.
-
-        The default, 2, is what the guards need: every separation in the ring,
-        :math:`\mathbf{r}_1 - \mathbf{r}_j = (I - R_j)\,\mathbf{r}_1`, is a scaled
-        rotation of :math:`\mathbf{r}_1`, so all pairs touch or pass through each
-        other together with the adjacent one, which is the closest."""
-        return self._rotations[:count] @ np.asarray(state_data).reshape(2, -1)
-
-    def _guard_positions(self, state_data: np.ndarray) -> np.ndarray:
-        return self._positions_of(state_data)
 
 
 @cache
