@@ -21,10 +21,11 @@ it).
 Stability: the leading eigenvalues (largest real part) of :math:`J` at every point,
 dense :func:`numpy.linalg.eigvals` up to :data:`DENSE_EIGEN_LIMIT` unknowns,
 otherwise shift-invert :func:`scipy.sparse.linalg.eigs` about zero. A symmetric ring
-is continued with the reduced equation (:class:`~bundling_pde.model.ring.RingPDE`), so its
+is continued with the reduced equation (:class:`~bundling_pde.model.ring.RingPDE`, in
+the nonlocal model :class:`~bundling_pde.model.nonlocal_ring.NonlocalRingPDE`), so its
 eigenvalues are those of ring-symmetric perturbations only; ``full_spectrum=True``
-takes them from the full :class:`~bundling_pde.model.full.BundlingPDE` at the expanded
-state instead. The folds of the symmetric pair, their convergence in n and the wall
+takes them from the full PDE of the same model (``make_pde(scene, reduce=False)``) at
+the expanded state instead. The folds of the symmetric pair, their convergence in n and the wall
 times are in the README (section "Steady states, folds and hysteresis", with the
 commands that measure them).
 
@@ -52,7 +53,6 @@ from scipy.sparse.linalg import eigs
 
 from ..model.base import make_grid
 from ..model.factory import DEFAULT_GRID_POINTS, make_pde
-from ..model.full import BundlingPDE
 from ..model.scene import Scene
 from ..numerics.continuation import (
     ContinuationProblem,
@@ -327,7 +327,7 @@ class Branch:
 def _eigen(fam: BundlingFamily, u, p, k, full_spectrum):
     if full_spectrum and fam.reduced:
         st = fam.eq1.expand(fam.state(u))
-        eq = BundlingPDE(fam.scene_at(p))
+        eq = make_pde(fam.scene_at(p), reduce=False)  # local or nonlocal, in full
         return leading_eigenvalues(eq.jacobian(np.asarray(st.data)), k)
     return leading_eigenvalues(fam.jacobian(u, p), k)
 

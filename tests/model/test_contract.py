@@ -1,7 +1,8 @@
 """The contract every PDE class keeps with the numerics, run over every class and solver.
 
 The classes are those :func:`~bundling_pde.model.factory.make_pde` builds for the
-symmetric pair: the local full model, the reduced ring model and the nonlocal model.
+symmetric pair: the local full model, the reduced ring model, the nonlocal model and
+its reduced ring.
 Each must give a Jacobian equal to finite differences of its rate, stop a non-finite
 or crossing state with the guard message, survive a py-pde FileStorage round trip, and
 reach, with every solver, the steady state Newton's method finds.
@@ -20,6 +21,7 @@ from bundling_pde.model.base import FilamentPDE
 from bundling_pde.model.factory import make_pde
 from bundling_pde.model.full import BundlingPDE
 from bundling_pde.model.nonlocal_model import NonlocalPDE
+from bundling_pde.model.nonlocal_ring import NonlocalRingPDE
 from bundling_pde.model.ring import RingPDE
 from bundling_pde.model.scene import Scene
 from bundling_pde.numerics.newton import newton_steady_state
@@ -29,11 +31,19 @@ MODELS = {
     "full": lambda bu: make_pde(Scene.two_filaments(bu), reduce=False),
     "ring": lambda bu: make_pde(Scene.two_filaments(bu)),
     "nonlocal": lambda bu: make_pde(
+        Scene.two_filaments(bu, hydrodynamics_model="nonlocal"), reduce=False
+    ),
+    "nonlocal-ring": lambda bu: make_pde(
         Scene.two_filaments(bu, hydrodynamics_model="nonlocal")
     ),
 }
-CLASSES = {"full": BundlingPDE, "ring": RingPDE, "nonlocal": NonlocalPDE}
-STEADY_POINTS = {"full": 32, "ring": 32, "nonlocal": 16}  # its dense Jacobian costs
+CLASSES = {
+    "full": BundlingPDE,
+    "ring": RingPDE,
+    "nonlocal": NonlocalPDE,
+    "nonlocal-ring": NonlocalRingPDE,
+}
+STEADY_POINTS = {"full": 32, "ring": 32, "nonlocal": 16, "nonlocal-ring": 16}
 
 
 def subclasses(cls) -> set[type]:
