@@ -106,7 +106,7 @@ def test_bundling_numbers_set_in_place_equal_a_pde_built_at_them(kind, rng):
     dense = [m.toarray() if hasattr(m, "toarray") else np.asarray(m)
              for m in (eq.jacobian(state.data), other.jacobian(state.data))]  # fmt: skip
     np.testing.assert_allclose(dense[0], dense[1], rtol=0, atol=1e-12)
-    if kind != "nonlocal":  # the compiled kernels read the same table
+    if not kind.startswith("nonlocal"):  # the compiled kernels read the same table
         fast = eq.make_evolution_rate(state, "numba")
         np.testing.assert_allclose(
             fast(state.data, 0.0), other.rate_array(state.data), rtol=1e-12, atol=1e-9
