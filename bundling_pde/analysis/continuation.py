@@ -60,6 +60,7 @@ from ..numerics.continuation import (
     StepControl,
     continue_curve,
 )
+from ..numerics.linsolve import as_dense, is_dense
 from ..numerics.newton import newton_solve, residual_target
 from ..numerics.validate import real
 from .diagnostics import describe_state, validity
@@ -153,11 +154,14 @@ class BundlingFamily:
             self.eq1.rate_array(data, 0.0) - self.eq0.rate_array(data, 0.0)
         ).reshape(-1)
 
-    def jacobian(self, u: np.ndarray, p: float) -> sparse.csc_matrix:
-        """Sparse :math:`J(\\mathbf u, p)`."""
+    def jacobian(self, u: np.ndarray, p: float):
+        """:math:`J(\\mathbf u, p)`: sparse, or a dense array when the model's is
+        (the nonlocal model)."""
         data = u.reshape(self.shape)
         j0 = self.eq0.jacobian(data)
         j1 = self.eq1.jacobian(data)
+        if is_dense(j0) or is_dense(j1):
+            return (1 - p) * as_dense(j0) + p * as_dense(j1)
         return sparse.csc_matrix((1 - p) * j0 + p * j1)
 
     def tolerance(self, u: np.ndarray, tol: float) -> float:
@@ -207,7 +211,7 @@ class BundlingFamily:
 
 
 def leading_eigenvalues(jac, k: int = 4) -> np.ndarray:
-    """The `k` eigenvalues of largest real part of a (sparse) Jacobian.
+    """The `k` eigenvalues of largest real part of a Jacobian (sparse or dense).
 
     Dense up to :data:`DENSE_EIGEN_LIMIT` unknowns; beyond, the ``max(2k, 8)``
     eigenvalues nearest zero by shift-invert Arnoldi (those are the leading ones for
@@ -219,7 +223,7 @@ def leading_eigenvalues(jac, k: int = 4) -> np.ndarray:
     if size > DENSE_EIGEN_LIMIT:
         try:
             vals = eigs(
-                sparse.csc_matrix(jac),
+                jac if is_dense(jac) else sparse.csc_matrix(jac),
                 k=min(max(2 * k, 8), size - 2),
                 sigma=0,
                 which="LM",
@@ -228,7 +232,7 @@ def leading_eigenvalues(jac, k: int = 4) -> np.ndarray:
         except Exception:  # ArpackNoConvergence, singular shift: fall back to dense
             vals = None
     if vals is None:
-        vals = np.linalg.eigvals(jac.toarray() if sparse.issparse(jac) else jac)
+        vals = np.linalg.eigvals(as_dense(jac))
     order = np.argsort(-vals.real)
     return vals[order[:k]]
 

@@ -65,12 +65,11 @@ from dataclasses import replace
 from typing import Any
 
 import numpy as np
-from scipy import sparse
 from scipy.interpolate import CubicSpline
-from scipy.sparse.linalg import spsolve
 
 from ..model.base import make_grid
 from ..model.operators import cell_centres, clamped_free_operators
+from ..numerics.linsolve import ShiftedFactorizer, solve_linear
 from ..numerics.newton import (
     SteadyStateNotFound,
     newton_solve,
@@ -303,7 +302,7 @@ def _newton_shift(eq, state) -> np.ndarray:
     r"""One Newton step :math:`\delta = -J^{-1} f` of `eq` at `state`."""
     data = np.asarray(state.data, dtype=float)
     rate = eq.rate_array(data, 0.0).reshape(-1)
-    return spsolve(eq.jacobian(data).tocsc(), -rate).reshape(data.shape)
+    return solve_linear(eq.jacobian(data), -rate).reshape(data.shape)
 
 
 def _shift_effect(eq, state, delta: np.ndarray) -> dict[str, Any]:
@@ -375,11 +374,14 @@ def _pseudo_transient(rate, jac, y0: np.ndarray, target: float) -> np.ndarray:
     f = rate(y)
     res0 = res = float(np.abs(f).max())
     dt = 1e-4
-    eye = sparse.identity(y.size, format="csc")
+    factorizer = ShiftedFactorizer()
     for _ in range(PSEUDO_TRANSIENT_STEPS):
         if res < target:
             return y
-        step = spsolve(sparse.csc_matrix(eye / dt - jac(y)), f)
+        try:  # (I/dt - J) step = f, as (I - dt J) step = dt f
+            step = factorizer(jac(y), dt)(dt * f)
+        except RuntimeError:  # singular
+            step = np.full_like(f, np.nan)
         y_try = y + step
         f_try = rate(y_try)
         res_try = float(np.abs(f_try).max())

@@ -40,6 +40,7 @@ import numpy as np
 from pde import CartesianGrid, FieldCollection, PDEBase, ScalarField
 from scipy import sparse
 
+from ..numerics.linsolve import as_matrix
 from . import guards
 from . import interactions as ia
 from .operators import clamped_free_operators
@@ -200,8 +201,10 @@ class FilamentPDE(PDEBase):
         raise NotImplementedError
 
     def jacobian(self, state_data: np.ndarray, t: float = 0) -> sparse.spmatrix:
-        r"""Sparse Jacobian :math:`\partial \dot{\mathbf{r}} / \partial \mathbf{r}` of
-        the flattened state (the ordering of ``state.data.ravel()``)."""
+        r"""Jacobian :math:`\partial \dot{\mathbf{r}} / \partial \mathbf{r}` of the
+        flattened state (the ordering of ``state.data.ravel()``): a sparse matrix, or
+        a dense :class:`numpy.ndarray` where every unknown is coupled to every other
+        (the nonlocal model; :mod:`bundling_pde.numerics.linsolve` takes both)."""
         raise NotImplementedError
 
     def evolution_rate(self, state: FieldCollection, t: float = 0) -> FieldCollection:
@@ -250,8 +253,8 @@ class FilamentPDE(PDEBase):
         """
         shape = state.data.shape
 
-        def jac(t: float, y: np.ndarray) -> sparse.csc_matrix:
-            return sparse.csc_matrix(self.jacobian(y.reshape(shape), t))
+        def jac(t: float, y: np.ndarray):  # SciPy takes a dense array too
+            return as_matrix(self.jacobian(y.reshape(shape), t))
 
         return jac
 

@@ -108,6 +108,7 @@ from collections.abc import Callable
 import numpy as np
 from scipy import sparse
 
+from ..numerics.linsolve import solve_linear
 from ..numerics.validate import positive
 from .full import BundlingPDE
 from .nonlocal_kernels import KERNEL_FORMS, pair_kernel
@@ -174,15 +175,13 @@ _NO_JACOBIAN = (np.zeros((1, 2, 2)), np.zeros((1, 1, 1, 1)), np.zeros((1, 1, 1, 
 """the Jacobian arrays a kernel built without its Jacobian is given (and ignores)"""
 
 
-def dense_jacobian(full: np.ndarray) -> sparse.csc_matrix:
-    """The Jacobian of a nonlocal model from its dense matrix `full` (every filament
-    is coupled to every other, so the pattern is the full matrix)."""
-    size = full.shape[0]
-    indptr = np.arange(0, size * size + 1, size)
-    indices = np.tile(np.arange(size), size)
-    return sparse.csc_matrix(
-        (full.ravel(order="F"), indices, indptr), shape=(size, size)
-    )
+def dense_jacobian(full: np.ndarray) -> np.ndarray:
+    """The Jacobian of a nonlocal model from its dense matrix `full`: every filament
+    is coupled to every other, so it stays a dense C-ordered array (the factorisers
+    of :mod:`bundling_pde.numerics.linsolve` take either memory order without a
+    copy; :func:`~bundling_pde.numerics.linsolve.as_sparse` gives the full-pattern
+    sparse matrix)."""
+    return np.ascontiguousarray(full, dtype=float)
 
 
 def _form(value: str, name: str) -> str:
@@ -325,61 +324,44 @@ class NonlocalPDE(BundlingPDE):
         )
 
     # -- Jacobian -----------------------------------------------------------------------
-    def jacobian(self, state_data: np.ndarray, t: float = 0) -> sparse.csc_matrix:
+    def jacobian(self, state_data: np.ndarray, t: float = 0):
         r"""Jacobian :math:`\partial \dot{\mathbf r} / \partial \mathbf r` of the
         flattened state (the ordering of ``state.data.ravel()``). With a nonlocal kernel
-        the pair blocks are dense, so with two or more filaments it is stored as a full
-        matrix; the local and straight-line forms keep the seven bands of the fourth
-        difference in every block. The pattern is fixed, so that factorisers analysing
-        it once see the same one every step."""
+        the pair blocks are dense, so with two or more filaments it is a dense
+        :class:`numpy.ndarray` (:func:`dense_jacobian`); the local and straight-line
+        forms keep the seven bands of the fourth difference in every block (a sparse
+        matrix whose pattern is fixed, so that factorisers analysing it once see the
+        same one every step)."""
         scene = self.scene
         nf = scene.num_filaments
         data = np.asarray(state_data, dtype=float)
         n = data.shape[-1]
         pos = np.ascontiguousarray(data).reshape(nf, 2, n)
         op = clamped_free_operators(n)
-        d4 = op.d4.toarray()
-        d4t = sparse.csr_matrix(op.d4.T)
-        d4r = op.fourth_derivative(pos, scene.bases)
-        size = 2 * nf * n
         if not len(self._pairs):
             return sparse.csc_matrix(sparse.kron(sparse.identity(2 * nf), -op.d4))
+        size = 2 * nf * n
         full = np.zeros((size, size))
-        idx = np.arange(n)
-
-        def block(p, c, q, c2):  # rows of (filament p, component c), cols of (q, c2)
-            return slice((2 * p + c) * n, (2 * p + c + 1) * n), slice(
-                (2 * q + c2) * n, (2 * q + c2 + 1) * n
-            )
-
-        def add_diag(p, c, q, c2, values):
-            full[(2 * p + c) * n + idx, (2 * q + c2) * n + idx] += values
-
-        for i in range(nf):
-            for c in range(2):
-                full[block(i, c, i, c)] -= d4
+        # views: rows and columns by (filament, component, point) and by block
+        blocks6 = full.reshape(nf, 2, n, nf, 2, n)
+        blocks4 = full.reshape(2 * nf, n, 2 * nf, n)
+        rows = np.arange(2 * nf)
+        blocks4[rows, :, rows, :] = -op.d4.toarray()
+        # diag[i, j, c, c2, k]: the entry (i, c, k), (j, c2, k) of pointwise terms
+        diag = np.zeros((nf, nf, 2, 2, n))
         bu = np.asarray(self.bundling_numbers(t), dtype=float)
-        _, blocks = self._pair_terms(pos, np.ascontiguousarray(-d4r), bu, jac=True)
-        for i, j, jgi, jgj, jw in blocks:
-            for c in range(2):
-                for c2 in range(2):
-                    add_diag(i, c, i, c2, jgi[:, c, c2])
-                    # W (-D4) through the sparse transpose (dense BLAS is slow here)
-                    w_d4 = d4t @ np.ascontiguousarray(jw[c, :, c2, :].T)
-                    full[block(i, c, j, c2)] += jgj[c, :, c2, :] - w_d4.T
+        d4r = op.fourth_derivative(pos, scene.bases)
+        _, pairs = self._pair_terms(pos, np.ascontiguousarray(-d4r), bu, jac=True)
+        d4t = sparse.csr_matrix(op.d4.T)
+        for i, j, jgi, jgj, jw in pairs:
+            diag[i, i] += jgi.transpose(1, 2, 0)
+            # W (-D4) through the sparse transpose (dense BLAS is slow here)
+            w_d4 = (d4t @ jw.reshape(-1, n).T).T.reshape(jw.shape)
+            blocks6[i, :, :, j] += jgj - w_d4
         if self._pointwise:
-            args = self._pair_arguments(pos, np.zeros_like(pos), 0.0)
-            params = tuple(self.term_parameters(t) for t in self._pointwise)
-            jac = np.broadcast_arrays(*self._pointwise_jacobian(*args, params))
-            rep = np.stack(jac[:4], axis=1).reshape(-1, 2, 2, n)  # of rate[a]
-            for k, (pa, pb) in enumerate(self._pairs):
-                for c in range(2):
-                    for c2 in range(2):
-                        g = rep[k, c, c2]
-                        add_diag(pa, c, pa, c2, g)
-                        add_diag(pa, c, pb, c2, -g)
-                        add_diag(pb, c, pb, c2, g)
-                        add_diag(pb, c, pa, c2, -g)
+            self._add_pointwise(pos, diag)
+        i, j, c, c2, k = np.ix_(range(nf), range(nf), range(2), range(2), range(n))
+        blocks6[i, c, k, j, c2, k] += diag
         if "nonlocal" not in (self.rotlet, self.stokeslet):
             # local and straight-line forms couple only the fourth difference's bands
             rows, cols = self._banded_pattern(nf, n)
@@ -387,6 +369,20 @@ class NonlocalPDE(BundlingPDE):
                 (full[rows, cols], (rows, cols)), shape=(size, size)
             )
         return dense_jacobian(full)
+
+    def _add_pointwise(self, pos: np.ndarray, diag: np.ndarray) -> None:
+        """Add the pointwise terms' (the repulsion's) Jacobian of every pair to the
+        diagonal entries `diag` (N, N, 2, 2, n) of the blocks."""
+        n = pos.shape[-1]
+        args = self._pair_arguments(pos, np.zeros_like(pos), 0.0)
+        params = tuple(self.term_parameters(t) for t in self._pointwise)
+        jac = np.broadcast_arrays(*self._pointwise_jacobian(*args, params))
+        rep = np.stack(jac[:4], axis=1).reshape(-1, 2, 2, n)  # of rate[a]
+        pa, pb = np.asarray(self._pairs).T
+        np.add.at(diag, (pa, pa), rep)
+        np.add.at(diag, (pa, pb), -rep)
+        np.add.at(diag, (pb, pb), rep)
+        np.add.at(diag, (pb, pa), -rep)
 
     def _banded_pattern(self, nf: int, n: int) -> tuple[np.ndarray, np.ndarray]:
         """Rows and columns of every entry within three points of the diagonal of
@@ -409,8 +405,6 @@ class NonlocalPDE(BundlingPDE):
         ``tip_shift``: max |delta| at the tips in units of h0. For a steady state of
         the local model, the last two estimate its error to first order.
         """
-        from scipy.sparse.linalg import spsolve
-
         scene = self.scene
         data = np.asarray(data, dtype=float)
         n = data.shape[-1]
@@ -427,7 +421,7 @@ class NonlocalPDE(BundlingPDE):
         }
         if not newton:
             return out
-        delta = spsolve(self.jacobian(data), -f_nl.reshape(-1)).reshape(pos.shape)
+        delta = solve_linear(self.jacobian(data), -f_nl.reshape(-1)).reshape(pos.shape)
         disp = max(float(np.abs(pos - scene.bases[:, :, None]).max()), 1e-300)
         tips = clamped_free_operators(n).tip_value(delta)
         out["state_shift"] = float(np.abs(delta).max()) / disp

@@ -49,8 +49,8 @@ from typing import Any
 
 import numpy as np
 from scipy import sparse
-from scipy.sparse.linalg import spsolve
 
+from .linsolve import as_sparse, is_dense, solve_linear
 from .newton import SteadyStateNotFound, newton_solve
 from .validate import positive
 
@@ -90,13 +90,18 @@ class ContinuationProblem:
         """The residual accepted at `u` (see `target`)."""
         return float(tol) if self.target is None else self.target(u, tol)
 
-    def bordered(self, z: np.ndarray, t: np.ndarray) -> sparse.csc_matrix:
-        """The bordered matrix at `z` = (u, p) for the tangent `t`."""
+    def bordered(self, z: np.ndarray, t: np.ndarray):
+        """The bordered matrix at `z` = (u, p) for the tangent `t`: sparse, or a
+        dense array when the Jacobian is one."""
         u, p = z[:-1], float(z[-1])
-        jac = sparse.csc_matrix(self.jacobian(u, p))
+        jac = self.jacobian(u, p)
         fp = np.asarray(self.derivative_p(u, p), dtype=float)
         w = np.r_[self.weight * t[:-1], t[-1]]
-        mat = sparse.bmat([[jac, fp[:, None]], [w[None, :-1], w[-1:][None, :]]])
+        if is_dense(jac):
+            return np.block([[np.asarray(jac), fp[:, None]], [w[None, :]]])
+        mat = sparse.bmat(
+            [[as_sparse(jac), fp[:, None]], [w[None, :-1], w[-1:][None, :]]]
+        )
         return sparse.csc_matrix(mat)
 
 
@@ -112,7 +117,7 @@ def tangent(
     """
     rhs = np.zeros(len(z))
     rhs[-1] = 1.0
-    t = spsolve(problem.bordered(z, t_prev), rhs)
+    t = solve_linear(problem.bordered(z, t_prev), rhs)
     if not np.all(np.isfinite(t)):
         raise SteadyStateNotFound("singular bordered matrix: no tangent")
     return t / problem.norm(t)

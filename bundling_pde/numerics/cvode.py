@@ -37,6 +37,7 @@ from pde.solvers.base import SolverBase
 from pde.tools.math import OnlineStatistics
 from scipy import sparse
 
+from .linsolve import as_sparse
 from .rosenbrock import RosenbrockSolver, SolverInstability
 from .validate import positive
 
@@ -54,8 +55,8 @@ def point_major(shape: tuple[int, ...]) -> np.ndarray:
 class CVODESolver(SolverBase):
     """SUNDIALS CVODE (BDF) with the PDE's analytic Jacobian and post-step hook.
 
-    The PDE must provide ``jacobian(state_data, t)`` (a sparse matrix of the flattened
-    state), unless ``jacobian="fd"`` lets CVODE build a finite-difference banded
+    The PDE must provide ``jacobian(state_data, t)`` (a sparse matrix or a dense
+    array of the flattened state; a dense one is handed over as a full pattern), unless ``jacobian="fd"`` lets CVODE build a finite-difference banded
     Jacobian itself. Needs the ``scikit-sundae`` package.
     """
 
@@ -118,8 +119,7 @@ class CVODESolver(SolverBase):
     def _options(self, state) -> tuple[dict, np.ndarray | None]:
         """CVODE's options for the linear algebra, and the permutation (or None)."""
         pde, shape = self.pde, state.data.shape
-        jac = sparse.csc_matrix(pde.jacobian(state.data, 0.0))
-        jac.sum_duplicates()
+        jac = as_sparse(pde.jacobian(state.data, 0.0))
         perm = point_major(shape)
         inverse = np.empty_like(perm)
         inverse[perm] = np.arange(len(perm))
@@ -140,7 +140,7 @@ class CVODESolver(SolverBase):
                 def jacfn(t, y, yp, jj):
                     full = np.empty_like(y)
                     full[perm] = y
-                    values = sparse.csc_matrix(pde.jacobian(full.reshape(shape), t))
+                    values = as_sparse(pde.jacobian(full.reshape(shape), t))
                     jj[prow, pcol] = values.data
 
                 opts["jacfn"] = jacfn
@@ -151,8 +151,7 @@ class CVODESolver(SolverBase):
         )
 
         def jacfn_sparse(t, y, yp, jj):
-            values = sparse.csc_matrix(pde.jacobian(y.reshape(shape), t))
-            values.sum_duplicates()
+            values = as_sparse(pde.jacobian(y.reshape(shape), t))
             jj[:] = values.data
 
         return dict(linsolver="sparse", sparsity=pattern, jacfn=jacfn_sparse), None

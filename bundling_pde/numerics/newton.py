@@ -7,7 +7,8 @@ the PDE. Newton's method,
     J(\mathbf{r}_k)\, \delta = -f(\mathbf{r}_k), \qquad
     \mathbf{r}_{k+1} = \mathbf{r}_k + \lambda_k \delta,
 
-uses the analytic sparse Jacobian; the step length :math:`\lambda_k` is halved until
+uses the analytic Jacobian (sparse, or a dense array;
+:func:`~bundling_pde.numerics.linsolve.solve_linear`); the step length :math:`\lambda_k` is halved until
 the residual decreases (a simple backtracking line search).
 
 .. autosummary::
@@ -27,7 +28,8 @@ from collections.abc import Callable
 
 import numpy as np
 from scipy import sparse
-from scipy.sparse.linalg import spsolve
+
+from .linsolve import solve_linear
 
 _logger = logging.getLogger(__name__)
 
@@ -51,7 +53,7 @@ class SteadyStateNotFound(RuntimeError):
 
 def newton_solve(
     residual: Callable[[np.ndarray], np.ndarray],
-    jacobian: Callable[[np.ndarray], sparse.spmatrix],
+    jacobian: Callable[[np.ndarray], sparse.spmatrix | np.ndarray],
     y0: np.ndarray,
     *,
     target: float,
@@ -68,7 +70,8 @@ def newton_solve(
 
     Args:
         residual: :math:`f` of a flat array
-        jacobian: sparse :math:`J = \partial f/\partial \mathbf y` of a flat array
+        jacobian: :math:`J = \partial f/\partial \mathbf y` of a flat array, sparse
+            or a dense array
         y0: the starting point (not modified)
         target (float): residual accepted as converged
         xtol (float or None): `None` stops as soon as the residual is below `target`;
@@ -95,7 +98,7 @@ def newton_solve(
     for it in range(1, max_iter + 1):
         if xtol is None and res < target:
             return y, res, it - 1
-        delta = spsolve(sparse.csc_matrix(jacobian(y)), -f)
+        delta = solve_linear(jacobian(y), -f)
         if not np.all(np.isfinite(delta)):
             raise SteadyStateNotFound(f"singular Jacobian at iteration {it}{context}")
         if xtol is not None and np.abs(delta).max() < xtol * max(1.0, np.abs(y).max()):

@@ -1,7 +1,7 @@
 r"""A linearly implicit, adaptive solver for stiff py-pde problems.
 
 The solver knows nothing about filaments: it asks the PDE for its right-hand side and
-for a sparse Jacobian ``pde.jacobian(state_data, t)``. Each step is a Rosenbrock-W
+for a Jacobian ``pde.jacobian(state_data, t)``, sparse or a dense array. Each step is a Rosenbrock-W
 method: by default the four-stage, third-order ROS34PW2 (:data:`ROS34PW2`), or the
 two-stage, second-order ROS2 (:data:`ROS2`). Both are W-methods: their order holds for
 any approximation :math:`W` of the Jacobian, and both are L-stable for :math:`W = J`.
@@ -23,7 +23,10 @@ has served `jacobian_reuse` steps, and the LU is redone for a new Jacobian or wh
 step differs from the factorised one by more than 20 % (in between, the stale step
 size only rescales :math:`W`, which the W-method allows; a small growth of the step is
 not taken, so as to keep the factorisation). The factorisation is banded (LAPACK) or
-sparse (SuperLU), see :mod:`bundling_pde.numerics.linsolve`. The integrator keeps its step size
+sparse (SuperLU) for a sparse Jacobian, dense LU (LAPACK) or through the Hessenberg
+form for a dense one, see :mod:`bundling_pde.numerics.linsolve`. With the Hessenberg
+form a new step size costs only :math:`O(m^2)`, so there every step is factorised
+for its own step size (no 20 % hold, no declined growth). The integrator keeps its step size
 and its factorisation across py-pde's tracker intervals (it overrides
 ``make_stepper``), so a run at steady state takes few steps.
 
@@ -53,7 +56,7 @@ from pde.tools.math import OnlineStatistics
 from scipy import sparse
 
 from .interrupt import RunStopped
-from .linsolve import ShiftedFactorizer
+from .linsolve import ShiftedFactorizer, as_matrix
 from .validate import positive
 
 ROS34PW2_COEFFICIENTS = {
@@ -174,8 +177,8 @@ class SolverInstability(RuntimeError):
 class RosenbrockSolver(SolverBase):
     """Adaptive Rosenbrock-W solver (ROS34PW2 by default) with the PDE's Jacobian.
 
-    The PDE must provide ``jacobian(state_data, t)`` returning a sparse matrix of the
-    flattened state. On the numpy backend the solver calls the PDE's compiled rate
+    The PDE must provide ``jacobian(state_data, t)`` returning a sparse matrix or a
+    dense :class:`numpy.ndarray` of the flattened state. On the numpy backend the solver calls the PDE's compiled rate
     (``make_evolution_rate(state, "numba")``) directly when it has one and
     `compiled_rate` is set, else its numpy ``rate_array(state_data, t)`` when it has
     one (either spares py-pde's wrapping of fields). A step whose stages are not finite
@@ -216,8 +219,14 @@ class RosenbrockSolver(SolverBase):
                 fixed steps of the `dt` given to ``solve`` (for order studies)
             scheme (str): ``"ros34pw2"`` (third order, default) or ``"ros2"``
             linear_solver (str): factorisation of :math:`I - \gamma\tau J`:
-                ``"banded"``, ``"splu"`` or ``"auto"`` (banded when narrow; see
-                :mod:`bundling_pde.numerics.linsolve`)
+                ``"banded"`` (LAPACK banded LU), ``"splu"`` (SuperLU), ``"dense"``
+                (LAPACK dense LU), ``"hessenberg"`` (the Hessenberg form of each
+                Jacobian, refactorised in :math:`O(m^2)` at every step size) or
+                ``"auto"``: for a sparse Jacobian banded when narrow, else SuperLU;
+                for a dense one (the nonlocal model) the dense LU (see
+                :mod:`bundling_pde.numerics.linsolve`). A sparse method given a
+                dense Jacobian stores it as a full pattern, a dense one densifies a
+                sparse Jacobian.
             jacobian_reuse (int): most accepted steps one Jacobian serves (1: a fresh
                 Jacobian and LU at every step, the classical Rosenbrock method)
             compiled_rate (bool): on the numpy backend, use the PDE's compiled rate
@@ -330,7 +339,7 @@ class _Integration:
         self.post_step_hook = post_step_hook
         self.factorizer = ShiftedFactorizer(method=solver.linear_solver)
         self.tau = float(dt) if dt else 1e-6  # the next step to try
-        self.jac: sparse.csc_matrix | None = None
+        self.jac: sparse.csc_matrix | np.ndarray | None = None
         self.jac_age = 0  # accepted steps since the Jacobian was evaluated
         self.reuse = solver.jacobian_reuse  # steps a Jacobian may serve now
         self.probation = 0  # accepted steps left with fresh Jacobians after a miss
@@ -345,20 +354,20 @@ class _Integration:
     def factorization(self, y: np.ndarray, t: float, tau: float):
         """``solve`` for :math:`I - \\gamma\\tau_{LU} W`: the kept one when the
         Jacobian may still serve and `tau` is within :data:`REFACTOR_RATIO` of the
-        factorised step, else a new Jacobian and/or LU."""
+        factorised step (equal to it when a new shift is cheap, the Hessenberg
+        form), else a new Jacobian and/or LU."""
         fresh = self.jac is None or self.jac_age >= self.reuse
         if fresh:
-            self.jac = sparse.csc_matrix(
-                self.solver.pde.jacobian(y.reshape(self.shape), t)
-            )
+            self.jac = as_matrix(self.solver.pde.jacobian(y.reshape(self.shape), t))
             self.jac_age = 0
             self.info["jacobian_evaluations"] += 1
         ratio = tau / self.tau_lu if self.tau_lu > 0 else math.inf
-        if fresh or not 1 / REFACTOR_RATIO <= ratio <= REFACTOR_RATIO:
+        hold = 1.0 if self.factorizer.cheap_shift else REFACTOR_RATIO
+        if fresh or not 1 / hold <= ratio <= hold:
             self.solve = self.factorizer(self.jac, self.tab.gamma * tau)
             self.tau_lu = tau
             self.info["lu_factorizations"] += 1
-            self.info["linear_solver"] = "banded" if self.factorizer.banded else "splu"
+            self.info["linear_solver"] = self.factorizer.kind
         return self.solve
 
     def attempt(self, y: np.ndarray, t: float, tau: float) -> tuple[np.ndarray, float]:
@@ -392,7 +401,8 @@ class _Integration:
             return
         factor = max(0.2, factor)
         if 1 <= factor <= HOLD_GROWTH and tau == self.tau_lu:
-            return  # not worth a new factorisation
+            if not self.factorizer.cheap_shift:
+                return  # not worth a new factorisation
         self.tau = min(self.solver.dt_max, tau * factor)
 
     def reject(self, y, t: float, tau: float, err: float) -> None:

@@ -22,6 +22,7 @@ from bundling_pde.model.full import BundlingPDE
 from bundling_pde.model.nonlocal_model import NonlocalPDE
 from bundling_pde.model.ring import RingPDE
 from bundling_pde.model.scene import Scene
+from bundling_pde.numerics.linsolve import as_dense
 from bundling_pde.numerics.newton import newton_steady_state
 
 BU = 2.0  # the weakly bent pair, below the crossing fold (2.108)
@@ -68,7 +69,7 @@ def test_jacobian_matches_finite_differences(kind, rng):
     eq = MODELS[kind](30.0)
     state = bent_state(eq, 16, rng)
     y = state.data.ravel()
-    jac = eq.jacobian(state.data).toarray()
+    jac = as_dense(eq.jacobian(state.data))
     eps = 1e-7
     fd = np.empty_like(jac)
     for k in range(y.size):

@@ -12,6 +12,7 @@ from bundling_pde.model.full import BundlingPDE
 from bundling_pde.model.nonlocal_model import NonlocalPDE, pair_flow
 from bundling_pde.model.operators import cell_centres, clamped_free_operators
 from bundling_pde.model.scene import Scene
+from bundling_pde.numerics.linsolve import as_sparse
 from bundling_pde.numerics.newton import newton_steady_state
 
 
@@ -148,7 +149,7 @@ def test_jacobian_matches_finite_differences(form):
     n = 32
     scene = Scene.two_filaments(4.0, repulsion=None)
     eq = NonlocalPDE(scene, rotlet=form, stokeslet=form)
-    nnz = eq.jacobian(bent_pair(n)).nnz
+    nnz = as_sparse(eq.jacobian(bent_pair(n))).nnz
     assert nnz == (4 * n) ** 2 if form == "nonlocal" else nnz < 16 * 7 * n
     data = bent_pair(n)
     jac = eq.jacobian(data)

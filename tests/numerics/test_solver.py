@@ -217,7 +217,7 @@ def test_solver_rejects_bad_options():
     with pytest.raises(TypeError, match="jacobian"):
         bundling_pde.numerics.rosenbrock.RosenbrockSolver(pde.DiffusionPDE())
     with pytest.raises(ValueError, match="linear_solver"):
-        bundling_pde.numerics.rosenbrock.RosenbrockSolver(eq, linear_solver="dense")
+        bundling_pde.numerics.rosenbrock.RosenbrockSolver(eq, linear_solver="lu")
     with pytest.raises(ValueError, match="jacobian_reuse"):
         bundling_pde.numerics.rosenbrock.RosenbrockSolver(eq, jacobian_reuse=0)
 
