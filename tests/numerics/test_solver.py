@@ -69,6 +69,20 @@ def test_fixed_step_order_in_time(scheme, order):
     assert order - 0.2 < slope(dts, errors) < order + 0.3
 
 
+@pytest.mark.parametrize("linear_solver", ["dense", "hessenberg"])
+def test_fixed_step_order_with_dense_factorizations(linear_solver):
+    """The dense LU and the Hessenberg form (the beam's sparse Jacobian densified)
+    keep the third order of ROS34PW2 and give the error of the banded LU."""
+    dts = [0.004, 0.002, 0.001, 0.0005]
+    errors = [
+        solve_beam(32, 0.2, dt=dt, adaptive=False, linear_solver=linear_solver)[0]
+        for dt in dts
+    ]
+    assert 2.8 < slope(dts, errors) < 3.3
+    banded = solve_beam(32, 0.2, dt=dts[0], adaptive=False, linear_solver="banded")
+    assert abs(errors[0] - banded[0]) < 1e-4 * banded[0]  # round-off of D4 (n^4)
+
+
 @pytest.mark.parametrize("scheme", ["ros2", "ros34pw2"])
 def test_stable_far_above_explicit_limit(scheme):
     """dt = 0.05 is 8e5 h^4 at n = 64 (the explicit limit is ~ h^4/80): still
