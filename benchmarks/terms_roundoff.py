@@ -67,6 +67,12 @@ def local(pkgs, rng):
     )
 
 
+def _dense(jac) -> np.ndarray:
+    """A Jacobian as a dense array: the nonlocal one is dense already, a sparse one
+    (the local forms, or an older copy of the package) is converted."""
+    return jac.toarray() if hasattr(jac, "toarray") else np.asarray(jac)
+
+
 def nonlocal_model(names, rng):
     mods = [importlib.import_module(f"{name}.model.nonlocal_model") for name in names]
     scenes = [importlib.import_module(f"{name}.model.scene").Scene for name in names]
@@ -80,7 +86,7 @@ def nonlocal_model(names, rng):
             data = eqs[0].get_initial_state(48).data + 0.05 * rng.standard_normal(
                 (6, 48)
             )
-            out = [(eq.rate_array(data), eq.jacobian(data).toarray()) for eq in eqs]
+            out = [(eq.rate_array(data), _dense(eq.jacobian(data))) for eq in eqs]
             worst = np.maximum(worst, [_rel(a, b) for a, b in zip(*out, strict=True)])
     p = rng.standard_normal((3, 2, 48))
     flows = [mod.pair_flow(p[0], p[1] + 2, p[2], 3.0, 1e-3, 0.1) for mod in mods]

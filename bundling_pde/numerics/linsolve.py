@@ -32,6 +32,8 @@ A sparse `J` has its sparsity pattern fixed by the grid and the scene, so
    :nosignatures:
 
    ShiftedFactorizer
+   is_dense
+   as_matrix
    as_sparse
    as_dense
    solve_linear
