@@ -1,8 +1,8 @@
 r"""A linearly implicit, adaptive solver for stiff py-pde problems.
 
 The solver knows nothing about filaments: it asks the PDE for its right-hand side and
-for a Jacobian ``pde.jacobian(state_data, t)``, sparse or a dense array. Each step is a Rosenbrock-W
-method: by default the four-stage, third-order ROS34PW2 (:data:`ROS34PW2`), or the
+for a Jacobian ``pde.jacobian(state_data, t)``, sparse or a dense array. Each step is
+a Rosenbrock-W method: by default the four-stage, third-order ROS34PW2 (:data:`ROS34PW2`), or the
 two-stage, second-order ROS2 (:data:`ROS2`). Both are W-methods: their order holds for
 any approximation :math:`W` of the Jacobian, and both are L-stable for :math:`W = J`.
 They are written in the transformed form of Hairer & Wanner (Solving ODEs II, IV.7),
@@ -26,8 +26,8 @@ not taken, so as to keep the factorisation). The factorisation is banded (LAPACK
 sparse (SuperLU) for a sparse Jacobian, dense LU (LAPACK) or through the Hessenberg
 form for a dense one, see :mod:`bundling_pde.numerics.linsolve`. With the Hessenberg
 form a new step size costs only :math:`O(m^2)`, so there every step is factorised
-for its own step size (no 20 % hold, no declined growth). The integrator keeps its step size
-and its factorisation across py-pde's tracker intervals (it overrides
+for its own step size (no 20 % hold, no declined growth). The integrator keeps its
+step size and its factorisation across py-pde's tracker intervals (it overrides
 ``make_stepper``), so a run at steady state takes few steps.
 
 On the numpy backend the right-hand side is the PDE's compiled rate when it offers one
@@ -178,10 +178,11 @@ class RosenbrockSolver(SolverBase):
     """Adaptive Rosenbrock-W solver (ROS34PW2 by default) with the PDE's Jacobian.
 
     The PDE must provide ``jacobian(state_data, t)`` returning a sparse matrix or a
-    dense :class:`numpy.ndarray` of the flattened state. On the numpy backend the solver calls the PDE's compiled rate
-    (``make_evolution_rate(state, "numba")``) directly when it has one and
-    `compiled_rate` is set, else its numpy ``rate_array(state_data, t)`` when it has
-    one (either spares py-pde's wrapping of fields). A step whose stages are not finite
+    dense :class:`numpy.ndarray` of the flattened state. On the numpy backend the
+    solver calls the PDE's compiled rate (``make_evolution_rate(state, "numba")``)
+    directly when it has one and `compiled_rate` is set, else its numpy
+    ``rate_array(state_data, t)`` when it has one (either spares py-pde's wrapping of
+    fields). A step whose stages are not finite
     is rejected and retried with a smaller step; when the step falls below `dt_min`
     the run stops with :class:`SolverInstability`, naming the time and, if the PDE
     offers ``describe_instability``, where the state went wrong.
