@@ -19,6 +19,7 @@ from bundling_pde.model.nonlocal_ring import NonlocalRingPDE
 from bundling_pde.model.operators import cell_centres
 from bundling_pde.model.protocols import RotationProtocol
 from bundling_pde.model.scene import Scene
+from bundling_pde.numerics.linsolve import as_dense, is_dense
 from bundling_pde.numerics.newton import newton_steady_state
 from bundling_pde.solve.scene import solve_scene
 
@@ -72,8 +73,8 @@ def assert_same_model(scene: Scene, rng, n: int = N_POINTS) -> None:
     assert np.abs(rotated - rate_full.reshape(-1, 2, n)).max() < 1e-8 * scale
     jac = reduced.jacobian(data)
     assert jac.shape == (2 * n, 2 * n)
-    want = chained(reduced, full.jacobian(expanded).toarray(), n)
-    assert np.abs(jac.toarray() - want).max() <= 1e-12 * np.abs(want).max()
+    want = chained(reduced, as_dense(full.jacobian(expanded)), n)
+    assert np.abs(as_dense(jac) - want).max() <= 1e-12 * np.abs(want).max()
 
 
 @pytest.mark.parametrize("num", [2, 3, 6])
@@ -117,7 +118,7 @@ def test_straight_kernels_keep_a_banded_jacobian(rng):
     straight = make_pde(Scene.ring(3, 20.0, hydrodynamics_model="straight"))
     dense = make_pde(Scene.ring(3, 20.0, hydrodynamics_model="nonlocal"))
     assert straight.jacobian(bent(straight, n, rng)).nnz == 4 * (7 * n - 12)
-    assert dense.jacobian(bent(dense, n, rng)).nnz == (2 * n) ** 2
+    assert is_dense(dense.jacobian(bent(dense, n, rng)))
 
 
 def test_jacobian_matches_finite_differences(rng):
@@ -127,7 +128,7 @@ def test_jacobian_matches_finite_differences(rng):
     n = 12
     data = bent(eq, n, rng, amplitude=0.05)
     y = data.ravel()
-    jac = eq.jacobian(data).toarray()
+    jac = as_dense(eq.jacobian(data))
     eps = 1e-7
     fd = np.empty_like(jac)
     for k in range(y.size):
