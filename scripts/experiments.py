@@ -12,8 +12,10 @@ is linear in :math:`h_0^2` (Fig. 19, shown dashed beyond the validity limit
 of :mod:`bundling_pde.analysis.dimensional`, E = 1 GPa, mu = 12.8 Pa s. These are predictions
 (lines), not the paper's measurements. The inset of Fig. 19 shows the computed
 critical Bu (the fold of the weakly bent branch, continuation at n = 48, eps_a =
-1e-3) against h0/L beside the paper's measured band 2.15 +- 0.2. Run ``python
-scripts/experiments.py [--bu-critical BU]``.
+1e-3) against h0/L beside the paper's measured band 2.15 +- 0.2. With ``--model
+nonlocal`` both folds (Bu_c and the inset) are those of the nonlocal model, written to
+``output/experiments_nonlocal.png``. Run ``python scripts/experiments.py
+[--bu-critical BU] [--model local|nonlocal]``.
 """
 
 from __future__ import annotations
@@ -28,30 +30,31 @@ from bundling_pde.analysis import dimensional as dim
 BU_CRITICAL = None  # None: the computed fold of the weakly bent branch (2.108)
 
 
-def computed_critical_bu(grid_points: int = 128) -> float:
+def computed_critical_bu(grid_points: int = 128, model: str = "local") -> float:
     """The crossing onset: the first fold of the weakly bent branch (continuation)."""
     from bundling_pde.analysis.continuation import continue_branch
     from bundling_pde.model.scene import Scene
 
-    branch = continue_branch(
-        Scene.two_filaments(1.0), bu_max=3.0, grid_points=grid_points, max_folds=1
-    )
+    scene = Scene.two_filaments(1.0, hydrodynamics_model=model)
+    branch = continue_branch(scene, bu_max=3.0, grid_points=grid_points, max_folds=1)
     return branch.folds[0].bu
 
 
 INSET_EPS_H = (0.06, 0.08, 0.1, 0.12, 0.14)
 
 
-def critical_bu_against_eps_h(eps_h_values=INSET_EPS_H, grid_points: int = 48):
-    """Fold Bu of the weakly bent branch for each h0/L (eps_a = 1e-3); NaN where the
-    continuation finds no fold below Bu = 4."""
+def critical_bu_against_eps_h(
+    eps_h_values=INSET_EPS_H, grid_points: int = 48, model: str = "local"
+):
+    """Fold Bu of the weakly bent branch for each h0/L (eps_a = 1e-3) in `model`;
+    NaN where the continuation finds no fold below Bu = 4."""
     from bundling_pde.analysis.continuation import continue_branch
     from bundling_pde.model.scene import Scene
 
     out = []
     for eh in eps_h_values:
         branch = continue_branch(
-            Scene.two_filaments(1.0, eps_h=eh),
+            Scene.two_filaments(1.0, eps_h=eh, hydrodynamics_model=model),
             bu_max=4.0,
             grid_points=grid_points,
             max_folds=1,
@@ -82,14 +85,22 @@ def predict(bu_critical: float) -> dict[str, np.ndarray]:
     return {"h0": h0, "omega_19": omega_19, "L": L, "omega_20": omega_20}
 
 
-def main(bu_critical: float | None = BU_CRITICAL, out: Path | str = OUTPUT) -> dict:
+def main(
+    bu_critical: float | None = BU_CRITICAL,
+    model: str = "local",
+    out: Path | str = OUTPUT,
+) -> dict:
     """Plot the predictions of :func:`predict` into `out`: an image file, or a
-    folder that gets ``experiments.png``."""
+    folder that gets ``experiments.png`` (``experiments_nonlocal.png`` for the
+    nonlocal `model`, whose folds give Bu_c and the inset)."""
     from matplotlib.backends.backend_agg import FigureCanvasAgg
     from matplotlib.figure import Figure
 
+    from bundling_pde.io.plotting import model_note, model_suffix
+
+    suffix, note = model_suffix(model), model_note(model)
     if bu_critical is None:
-        bu_critical = computed_critical_bu()
+        bu_critical = computed_critical_bu(model=model)
     pred = predict(bu_critical)
     fig = Figure(figsize=(11, 4.4), layout="constrained")
     FigureCanvasAgg(fig)
@@ -103,14 +114,15 @@ def main(bu_critical: float | None = BU_CRITICAL, out: Path | str = OUTPUT) -> d
         xlabel=r"$h_0^2$ [mm$^2$]", ylabel=r"predicted critical $\omega_0$ [rad/s]"
     )
     ax19.set_title(
-        f"Fig. 19 (prediction): Bu$_c$ = {bu_critical:.4g}; dashed: $h_0/L > 0.09$\n"
+        f"Fig. 19 (prediction{note}): Bu$_c$ = {bu_critical:.4g}; dashed: "
+        "$h_0/L > 0.09$\n"
         r"$\xi_\perp = 4\pi\mu/\ln(L/a)$, E = 1 GPa, $\mu$ = 12.8 Pa s",
         fontsize=9,
     )
     ax19.legend(fontsize=7, loc="lower right")
     inset = ax19.inset_axes([0.1, 0.5, 0.38, 0.38])
     eh = np.array(INSET_EPS_H)
-    bu_c = critical_bu_against_eps_h(eh)
+    bu_c = critical_bu_against_eps_h(eh, model=model)
     inset.axhspan(1.95, 2.35, color="0.85", label="measured 2.15 +- 0.2")
     inset.plot(eh, bu_c, "k-", label="computed fold")
     inset.axvline(dim.EPS_H_VALIDITY, color="r", lw=0.8, ls=":")
@@ -132,13 +144,15 @@ def main(bu_critical: float | None = BU_CRITICAL, out: Path | str = OUTPUT) -> d
     )
     out = Path(out)
     if out.suffix.lower() != ".png":
-        out = out / "experiments.png"
+        out = out / f"experiments{suffix}.png"
     out.parent.mkdir(parents=True, exist_ok=True)
     fig.savefig(out, dpi=120)
     return pred
 
 
 if __name__ == "__main__":
+    from bundling_pde.io.plotting import FIGURE_MODELS, model_suffix
+
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument(
         "--bu-critical",
@@ -146,9 +160,12 @@ if __name__ == "__main__":
         default=BU_CRITICAL,
         help="critical Bu (default: the computed fold, 2.108)",
     )
-    parser.add_argument("--out", type=Path, default=OUTPUT)
+    parser.add_argument("--model", choices=FIGURE_MODELS, default="local")
+    parser.add_argument("--out", type=Path, default=None)
     args = parser.parse_args()
-    pred = main(bu_critical=args.bu_critical, out=args.out)
+    if args.out is None:  # the local figure is never overwritten by another model's
+        args.out = OUTPUT.with_name(f"experiments{model_suffix(args.model)}.png")
+    pred = main(bu_critical=args.bu_critical, model=args.model, out=args.out)
     for s, omega in zip(dim.PAPER_FILAMENT_SETS, pred["omega_19"], strict=True):
         print(f"{s.label}: omega_0 = {omega[0]:.3g} rad/s at h0 = 10 mm")
     print(f"wrote {args.out}")

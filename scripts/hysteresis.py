@@ -2,9 +2,11 @@
 
 Time stepping (each run from the previous steady state, both directions in parallel)
 with the continued branch of steady states overlaid: stable parts solid, unstable
-parts dotted, folds marked. Writes ``output/hysteresis.png``.
+parts dotted, folds marked. Writes ``output/hysteresis.png``; with ``--model
+nonlocal`` the same in the nonlocal model, ``output/hysteresis_nonlocal.png``.
 
-Run: ``python scripts/hysteresis.py [--grid-points 128] [--num 61]``
+Run: ``python scripts/hysteresis.py [--grid-points 128] [--num 61] [--bu-max 60]
+[--model local|nonlocal]``
 """
 
 from __future__ import annotations
@@ -18,7 +20,12 @@ import matplotlib.pyplot as plt
 import numpy as np
 
 from bundling_pde.analysis.continuation import continue_branch
-from bundling_pde.io.plotting import save_figure
+from bundling_pde.io.plotting import (
+    FIGURE_MODELS,
+    model_note,
+    model_suffix,
+    save_figure,
+)
 from bundling_pde.model.scene import Scene
 from bundling_pde.study.sweeps import default_bu_values, hysteresis
 
@@ -30,9 +37,16 @@ QUICK = {
 }  # test resolution (tests/test_scripts.py)
 
 
-def main(grid_points: int = 128, num: int = 61, bu_max: float = 60.0, out: Path = OUT):
-    """Draw the figure; return the transitions, folds and wall times."""
-    scene = Scene.two_filaments(1.0)
+def main(
+    grid_points: int = 128,
+    num: int = 61,
+    bu_max: float = 60.0,
+    model: str = "local",
+    out: Path = OUT,
+):
+    """Draw the figure in `model`; return the transitions, folds and wall times."""
+    suffix, note = model_suffix(model), model_note(model)
+    scene = Scene.two_filaments(1.0, hydrodynamics_model=model)
     start = time.perf_counter()
     sweeps = hysteresis(scene, default_bu_values(num, bu_max), grid_points=grid_points)
     t_sweep = time.perf_counter() - start
@@ -53,11 +67,11 @@ def main(grid_points: int = 128, num: int = 61, bu_max: float = 60.0, out: Path 
     ax.set(xscale="log", yscale="log", xlabel="Bu", ylabel=r"$\bar E_b$")
     ax.set_title(
         f"Fig. 7: steady E_b of the symmetric pair, eps_a = 1e-3, eps_h = 0.1, "
-        f"n = {grid_points}",
+        f"n = {grid_points}{note}",
         fontsize=9,
     )
     ax.legend()
-    save_figure(fig, Path(out) / "hysteresis.png")
+    save_figure(fig, Path(out) / f"hysteresis{suffix}.png")
     return {
         "up": [t.to_dict() for t in up.transitions()],
         "down": [t.to_dict() for t in down.transitions()],
@@ -71,5 +85,8 @@ if __name__ == "__main__":
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--grid-points", type=int, default=128)
     parser.add_argument("--num", type=int, default=61)
+    parser.add_argument("--bu-max", type=float, default=60.0)
+    parser.add_argument("--model", choices=FIGURE_MODELS, default="local")
     args = parser.parse_args()
-    print(json.dumps(main(args.grid_points, args.num), indent=1))
+    result = main(args.grid_points, args.num, args.bu_max, args.model)
+    print(json.dumps(result, indent=1))

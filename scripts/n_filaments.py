@@ -16,14 +16,16 @@ pair, as the paper describes. The other reading, h0 = 0.1 L (eps_h = 0.1, bases
 (0, -0.5), (0, 2.5), (0, 0.5)), is run as well: there the closest pair bundles but
 filament 2 only crosses the pair (the pair's Bu = 30 is below the two-filament
 bundling threshold, about 40). The script records when each pair crosses (winding
-3 pi/4) and bundles (winding 3 pi). Writes ``output/n_filaments.png``.
+3 pi/4) and bundles (winding 3 pi). Writes ``output/n_filaments.png``; with ``--model
+nonlocal`` the same scenes in the nonlocal model, ``output/n_filaments_nonlocal.png``.
 
-Run: ``python scripts/n_filaments.py [--grid-points 128]``
+Run: ``python scripts/n_filaments.py [--grid-points 128] [--model local|nonlocal]``
 """
 
 from __future__ import annotations
 
 import argparse
+from dataclasses import replace
 from pathlib import Path
 
 import matplotlib.pyplot as plt
@@ -31,6 +33,9 @@ from pde import CallbackTracker
 
 from bundling_pde.analysis.diagnostics import classify_regime, validity
 from bundling_pde.io.plotting import (
+    FIGURE_MODELS,
+    model_note,
+    model_suffix,
     plot_shapes_3d,
     save_figure,
     shape_limit,
@@ -44,6 +49,12 @@ from bundling_pde.solve.scene import solve_scene
 OUT = Path(__file__).parents[1] / "output"
 ASYMMETRIC = Scene([[0, -1 / 6], [0, 5 / 6], [0, 1 / 6]], 30.0, eps_h=0.3)
 ASYMMETRIC_H01 = Scene([[0, -0.5], [0, 2.5], [0, 0.5]], 30.0)  # the other reading
+CASES = {  # the rows of the figure
+    "N = 3": Scene.ring(3, 60.0, ring_number=True),
+    "N = 6": Scene.ring(6, 60.0, ring_number=True),
+    "asymmetric": ASYMMETRIC,
+    "asymmetric, eps_h = 0.1": ASYMMETRIC_H01,
+}
 PAIRS = [(0, 2), (0, 1), (1, 2)]  # closest pair first
 QUICK = {"grid_points": 128, "t_end": 0.1}  # tests/test_scripts.py (coarser grids
 # under-resolve the tight asymmetric bundle and crawl)
@@ -75,13 +86,24 @@ def first_times(scene, t_end, grid_points, snapshots):
     return run, snaps, events
 
 
-def main(grid_points: int = 128, t_end: float = 3.0, out: Path = OUT) -> dict:
-    """Draw Figs. 9 and 10; return the crossing and bundling times."""
+def main(
+    grid_points: int = 128,
+    t_end: float = 3.0,
+    model: str = "local",
+    cases=None,
+    out: Path = OUT,
+) -> dict:
+    """Draw Figs. 9 and 10 in `model`; return the crossing and bundling times.
+
+    `cases` (default all) names the rows to run, keys of :data:`CASES`."""
+    suffix, note = model_suffix(model), model_note(model)
+    unknown = set(cases or ()) - set(CASES)
+    if unknown:
+        raise ValueError(f"cases must be among {list(CASES)}, got {sorted(unknown)}")
     cases = {
-        "N = 3": Scene.ring(3, 60.0, ring_number=True),
-        "N = 6": Scene.ring(6, 60.0, ring_number=True),
-        "asymmetric": ASYMMETRIC,
-        "asymmetric, eps_h = 0.1": ASYMMETRIC_H01,
+        name: replace(scene, hydrodynamics_model=model)
+        for name, scene in CASES.items()
+        if cases is None or name in cases
     }
     labels = {
         "N = 3": "Fig. 9, N = 3: Bu_N = 60\n(Bu_j = 30), eps_h = 0.1",
@@ -104,17 +126,18 @@ def main(grid_points: int = 128, t_end: float = 3.0, out: Path = OUT) -> dict:
             note = validity_note(validity(pos, scene.eps_a, scene.eps_h))
             text += f"\n{note}" if note else ""
             if k == 0:
-                text = f"{labels[name]}\n{text}"
+                text = f"{labels[name]}{note}\n{text}"
             plot_shapes_3d(pos, ax, title=text, lim=lim, numbers=True)
-    save_figure(fig, out / "n_filaments.png")
+    save_figure(fig, out / f"n_filaments{suffix}.png")
     return results
 
 
 if __name__ == "__main__":
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--grid-points", type=int, default=128)
+    parser.add_argument("--model", choices=FIGURE_MODELS, default="local")
     args = parser.parse_args()
-    for name, r in main(args.grid_points).items():
+    for name, r in main(args.grid_points, model=args.model).items():
         print(
             f"{name}: final {r['final']['regime']} at t = {r['t']:.3g}, "
             f"min distance {r['final']['min_distance']:.3f}"

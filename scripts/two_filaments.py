@@ -6,9 +6,12 @@ Fig. 4 (label ``shape_t``): shapes at five times for Bu = 2 (weakly bent), 30
 snapshot times of Fig. 4. Fig. 6 (``SteadyStates``): the final shapes for Bu = 2, 10,
 30, 45, 60 at one common scale. Symmetric pair, eps_a = 1e-3, eps_h = 0.1, k = 3000,
 q = 4. Writes ``output/two_filaments_dynamics.png``, ``output/two_filaments_energy.png``
-and ``output/two_filaments_steady.png``.
+and ``output/two_filaments_steady.png``; with ``--model nonlocal`` the same scenes in
+the nonlocal model (:mod:`bundling_pde.model.nonlocal_model`), written with the suffix
+``_nonlocal`` (``output/two_filaments_dynamics_nonlocal.png``, ...).
 
-Run: ``python scripts/two_filaments.py [--grid-points 128] [--t-end 6]``
+Run: ``python scripts/two_filaments.py [--grid-points 128] [--t-end 6]
+[--model local|nonlocal]``
 """
 
 from __future__ import annotations
@@ -22,6 +25,9 @@ from pde import CallbackTracker
 
 from bundling_pde.analysis.diagnostics import classify_regime, validity
 from bundling_pde.io.plotting import (
+    FIGURE_MODELS,
+    model_note,
+    model_suffix,
     plot_bending_energy,
     plot_shapes_3d,
     save_figure,
@@ -40,9 +46,9 @@ REGIME_WORDS = {"bent": "weakly bent", "crossing": "crossing", "bundled": "bundl
 QUICK = {"grid_points": 64, "t_end": 1.0}  # test resolution (tests/test_scripts.py)
 
 
-def run(bu: float, t_end: float, grid_points: int):
-    """Solve the symmetric pair from straight, keeping snapshots for the figure."""
-    scene = Scene.two_filaments(bu)
+def run(bu: float, t_end: float, grid_points: int, model: str = "local"):
+    """Solve the symmetric pair from straight in `model`, keeping snapshots."""
+    scene = Scene.two_filaments(bu, hydrodynamics_model=model)
     eq = make_pde(scene)
     snaps = []
 
@@ -68,9 +74,13 @@ def title(bu: float, summary: dict, t: float | None = None) -> str:
     return text + (f"\n{note}" if note else "")
 
 
-def main(grid_points: int = 128, t_end: float = 6.0, out: Path = OUT) -> dict:
-    """Draw the three figures; return the final summary for each Bu."""
-    results = {bu: run(bu, t_end, grid_points) for bu in sorted(set(DYNAMICS + STEADY))}
+def main(
+    grid_points: int = 128, t_end: float = 6.0, model: str = "local", out: Path = OUT
+) -> dict:
+    """Draw the three figures in `model`; return the final summary for each Bu."""
+    suffix, note = model_suffix(model), model_note(model)
+    bus = sorted(set(DYNAMICS + STEADY))
+    results = {bu: run(bu, t_end, grid_points, model) for bu in bus}
     fig = plt.figure(figsize=(13, 9.5))
     fig.subplots_adjust(wspace=0.1, hspace=0.25, top=0.92)
     cols = len(SNAPSHOTS) + 1
@@ -89,10 +99,10 @@ def main(grid_points: int = 128, t_end: float = 6.0, out: Path = OUT) -> dict:
             plot_shapes_3d(pos, ax, title=title(bu, summary, t), lim=lim)
     fig.suptitle(
         "Fig. 4: two filaments from straight (regime of each snapshot; x and y at one "
-        "equal scale per row)",
+        f"equal scale per row){note}",
         fontsize=10,
     )
-    save_figure(fig, out / "two_filaments_dynamics.png")
+    save_figure(fig, out / f"two_filaments_dynamics{suffix}.png")
 
     fig, axes = plt.subplots(1, len(DYNAMICS), figsize=(12, 3.4), layout="constrained")
     for ax, bu, letter in zip(axes, DYNAMICS, "abc", strict=True):
@@ -117,9 +127,10 @@ def main(grid_points: int = 128, t_end: float = 6.0, out: Path = OUT) -> dict:
         )
         ax.legend(fontsize=7, loc="upper left")
     fig.suptitle(
-        "Fig. 5: bending energy per filament (both equal by symmetry)", fontsize=10
+        f"Fig. 5: bending energy per filament (both equal by symmetry){note}",
+        fontsize=10,
     )
-    save_figure(fig, out / "two_filaments_energy.png")
+    save_figure(fig, out / f"two_filaments_energy{suffix}.png")
 
     fig = plt.figure(figsize=(14, 3.6))
     lim = shape_limit(*(results[bu][0].positions for bu in STEADY))
@@ -132,8 +143,8 @@ def main(grid_points: int = 128, t_end: float = 6.0, out: Path = OUT) -> dict:
             title=f"({'abcde'[k]}) " + title(bu, result.summary(), result.t),
             lim=lim,
         )
-    fig.suptitle("Fig. 6: steady shapes (one equal x-y scale)", fontsize=10)
-    save_figure(fig, out / "two_filaments_steady.png")
+    fig.suptitle(f"Fig. 6: steady shapes (one equal x-y scale){note}", fontsize=10)
+    save_figure(fig, out / f"two_filaments_steady{suffix}.png")
     return {bu: results[bu][0].summary() for bu in results}
 
 
@@ -141,8 +152,9 @@ if __name__ == "__main__":
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--grid-points", type=int, default=128)
     parser.add_argument("--t-end", type=float, default=6.0)
+    parser.add_argument("--model", choices=FIGURE_MODELS, default="local")
     args = parser.parse_args()
-    for bu, summary in main(args.grid_points, args.t_end).items():
+    for bu, summary in main(args.grid_points, args.t_end, args.model).items():
         print(
             f"Bu = {bu:5g}: {summary['regime']:9s} E_b = {summary['bending_energy'][0]:8.3f}"
             f"  d_min = {summary['min_distance']:.4f}  residual {summary['residual']:.1e}"

@@ -23,9 +23,13 @@ below 3 pi while still touching the bundle, or stay wound while its tip splays o
 so ``t_separate`` is also measured, the paper's "separation": the first moment the
 smallest distance (over s) between a reversed and a co-rotating filament exceeds
 :data:`SEPARATED`. Writes ``output/unbundling_<reading>.png``: per case the start
-state and the shapes at :data:`SNAPSHOTS` after the reversal and at the end.
+state and the shapes at :data:`SNAPSHOTS` after the reversal and at the end. With
+``--model nonlocal`` the same cases in the nonlocal model (bundled, prepared and
+reversed in it), ``output/unbundling_<reading>_nonlocal.png``; ``--cases`` runs only
+the cases named (e.g. ``--cases N=2 N=3``, Fig. 11 alone).
 
-Run: ``python scripts/unbundling.py [--grid-points 128] [--reading ring|filament]``
+Run: ``python scripts/unbundling.py [--grid-points 128] [--reading ring|filament]
+[--model local|nonlocal] [--cases NAME ...]``
 """
 
 from __future__ import annotations
@@ -44,6 +48,9 @@ from bundling_pde.analysis.diagnostics import (
     winding_angle,
 )
 from bundling_pde.io.plotting import (
+    FIGURE_MODELS,
+    model_note,
+    model_suffix,
     plot_shapes_3d,
     save_figure,
     shape_limit,
@@ -111,7 +118,7 @@ def bundled_ring(scene, pairs, t_end, grid_points):
     run, rec = timed_run(scene, t_end, grid_points, pairs)
     bu_n = (num - 1) * float(scene.bundling_number[0])
     if run.summary()["regime"] != "bundled":  # take it from the bundled branch
-        prepared = Scene.ring(num, PREPARE_BU_N, ring_number=True)
+        prepared = scene.with_bundling_number(PREPARE_BU_N / (num - 1))
         run, rec = timed_run(prepared, t_end, grid_points, pairs)
         run = solve_scene(
             scene, t_end, grid_points=grid_points, state=run.state, steady_tol=1e-5
@@ -127,16 +134,21 @@ def main(
     cases=tuple(CASES),
     t_end: float = 5.0,
     reading: str = "ring",
+    model: str = "local",
     out: Path = OUT,
     report=None,
 ) -> dict:
-    """Bundle, reverse, time both; draw the final shapes. Returns the times.
+    """Bundle, reverse, time both in `model`; draw the final shapes. Returns the times.
 
     `report(name, result)`, if given, is called as each case finishes (the whole
     study takes minutes; the command line prints a line per case with it).
     """
     if reading not in ("ring", "filament"):
         raise ValueError(f"reading must be 'ring' or 'filament', got {reading!r}")
+    unknown = set(cases) - set(CASES)
+    if unknown:
+        raise ValueError(f"cases must be among {list(CASES)}, got {sorted(unknown)}")
+    suffix, note = model_suffix(model), model_note(model)
     results = {}
     cols = len(SNAPSHOTS) + 2
     fig = plt.figure(figsize=(2.9 * cols, 3.1 * len(cases)))
@@ -145,7 +157,7 @@ def main(
     for k, name in enumerate(cases):
         num, bu_paper, reversed_ids = CASES[name]
         bu = bu_paper / (num - 1) if reading == "ring" else bu_paper
-        scene = Scene.ring(num, bu)
+        scene = Scene.ring(num, bu, hydrodynamics_model=model)
         pairs = [(i, j) for i in range(num) for j in range(i + 1, num)]
         bundle, t_bundle, bundled_at = bundled_ring(scene, pairs, t_end, grid_points)
         signs = np.ones(num)
@@ -153,7 +165,7 @@ def main(
         flipped = scene.with_bundling_number(bu * signs)
         # unbundled: every reversed filament has left every co-rotating one
         mixed = [(i, j) for i, j in pairs if signs[i] != signs[j]]
-        start = bundle.eq.expand(bundle.state)
+        start = bundle.eq.expand(bundle.state) if bundle.eq.reduced else bundle.state
         snaps: list = []
         unbundle, rec = timed_run(
             flipped, t_end, grid_points, mixed, state=start, snapshots=snaps
@@ -208,11 +220,11 @@ def main(
             )
     fig.suptitle(
         f"Figs. 11 and 12: unbundling, Bu read as {word}; blue co-rotating, orange "
-        "counter-rotating (red dot at the base); x, y at one equal scale per row",
+        f"counter-rotating (red dot at the base); x, y at one equal scale per row{note}",
         fontsize=10,
         y=0.995,
     )
-    save_figure(fig, out / f"unbundling_{reading}.png")
+    save_figure(fig, out / f"unbundling_{reading}{suffix}.png")
     return results
 
 
@@ -234,5 +246,13 @@ if __name__ == "__main__":
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--grid-points", type=int, default=128)
     parser.add_argument("--reading", choices=["ring", "filament"], default="ring")
+    parser.add_argument("--model", choices=FIGURE_MODELS, default="local")
+    parser.add_argument("--cases", nargs="+", choices=list(CASES), default=list(CASES))
     args = parser.parse_args()
-    main(args.grid_points, reading=args.reading, report=print_case)
+    main(
+        args.grid_points,
+        cases=tuple(args.cases),
+        reading=args.reading,
+        model=args.model,
+        report=print_case,
+    )

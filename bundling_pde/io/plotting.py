@@ -14,6 +14,8 @@ them into figures. Positions are arrays of shape (N, 2, n) in units of h0.
    plot_scene_side
    show_scene
    save_figure
+   model_suffix
+   model_note
 
 Conventions of the paper's figures: the clamped end (s = 0) at the bottom, filaments
 numbered from 1, a red dot at the base of a filament whose motor is reversed
@@ -31,6 +33,9 @@ import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 
 COLORS = plt.rcParams["axes.prop_cycle"].by_key()["color"]
+FIGURE_MODELS = ("local", "nonlocal")
+"""tuple: the hydrodynamics models the paper's figure scripts draw (``--model``);
+the scene's ``hydrodynamics_model``"""
 
 
 def shape_limit(*positions: np.ndarray, pad: float = 1.1) -> float:
@@ -290,3 +295,27 @@ def save_figure(fig, path: str | Path, *, overwrite: bool = True, inputs=()) -> 
     finally:
         plt.close(fig)
     return Path(path)
+
+
+def model_suffix(model: str) -> str:
+    """The file-name suffix of a figure drawn in `model`.
+
+    The paper's local model keeps the plain name (``two_filaments_steady.png``);
+    another model appends its name (``two_filaments_steady_nonlocal.png``), so its
+    figures never overwrite the local ones.
+
+    Args:
+        model (str): one of :data:`FIGURE_MODELS`
+
+    Raises:
+        ValueError: `model` is not one of :data:`FIGURE_MODELS`
+    """
+    if model not in FIGURE_MODELS:
+        raise ValueError(f"model must be one of {list(FIGURE_MODELS)}, got {model!r}")
+    return "" if model == "local" else f"_{model}"
+
+
+def model_note(model: str) -> str:
+    """Text appended to a figure's title: none for the local model, else
+    `` (nonlocal model)`` (ValueError as :func:`model_suffix`)."""
+    return f" ({model} model)" if model_suffix(model) else ""

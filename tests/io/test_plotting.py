@@ -6,8 +6,14 @@ import matplotlib.colors as mcolors
 import numpy as np
 import pytest
 
-from bundling_pde.io.plotting import plot_scene, show_scene, validity_note
-from bundling_pde.model.scene import Scene
+from bundling_pde.io.plotting import (
+    model_note,
+    model_suffix,
+    plot_scene,
+    show_scene,
+    validity_note,
+)
+from bundling_pde.model.scene import HYDRODYNAMICS_MODELS, Scene
 
 
 def base_markers(ax):
@@ -54,3 +60,15 @@ def test_validity_note_only_outside():
         "verdict": "outside small-slope assumption",
     }
     assert "0.64 > 0.3" in validity_note(bad)
+
+
+def test_model_suffix_keeps_local_names_and_marks_the_nonlocal_ones():
+    """The local figure keeps its name, the nonlocal one gets ``_nonlocal`` (its
+    title the model's name); any other model is refused, naming the parameter."""
+    assert (model_suffix("local"), model_note("local")) == ("", "")
+    assert model_suffix("nonlocal") == "_nonlocal"
+    assert model_note("nonlocal") == " (nonlocal model)"
+    assert "rotlet" in HYDRODYNAMICS_MODELS  # a scene's model, not a figure's
+    for bad in ("rotlet", "Nonlocal", "", None):
+        with pytest.raises(ValueError, match=r"^model must be one of \['local', "):
+            model_suffix(bad)
