@@ -274,3 +274,54 @@ def test_script_runs(path, tmp_path):
     assert pictures and all(p.stat().st_size > 0 for p in pictures)
     if name in CHECKS:
         CHECKS[name](result, tmp_path)
+
+
+@pytest.mark.slow
+def test_two_filaments_nonlocal(tmp_path):
+    """``--model nonlocal`` of Figs. 4-6: the nonlocal pair is weakly bent at Bu = 2
+    and, unlike the local one, not bundled at Bu = 45 and 60 (still crossing), with
+    E_b growing with Bu; its figures get the suffix ``_nonlocal`` and the local figure
+    of the same folder is left byte-identical."""
+    module = load_script(SCRIPTS / "two_filaments.py")
+    local = tmp_path / "two_filaments_dynamics.png"
+    local.write_bytes(b"the local figure")
+    result = module.main(out=tmp_path, model="nonlocal", grid_points=64, t_end=1.0)
+    assert {r["hydrodynamics_model"] for r in result.values()} == {"nonlocal"}
+    regimes = {bu: r["regime"] for bu, r in result.items()}
+    assert regimes == {
+        2.0: "bent",
+        10.0: "crossing",
+        30.0: "crossing",
+        45.0: "crossing",
+        60.0: "crossing",
+    }
+    energy = [result[bu]["bending_energy"][0] for bu in sorted(result)]
+    assert np.all(np.diff(energy) > 0)
+    assert local.read_bytes() == b"the local figure"
+    names = {p.name for p in tmp_path.glob("*.png")} - {local.name}
+    assert names == {
+        f"two_filaments_{kind}_nonlocal.png"
+        for kind in ("dynamics", "energy", "steady")
+    }
+
+
+@pytest.mark.slow
+def test_n_filaments_nonlocal(tmp_path):
+    """``--model nonlocal`` of Fig. 9, the N = 3 ring (solved in full, n = 64): all
+    three pairs cross at the same time by t = 0.05 and the three filaments keep equal
+    bending energies (the full solve keeps the ring's symmetry); the figure is
+    ``n_filaments_nonlocal.png``."""
+    module = load_script(SCRIPTS / "n_filaments.py")
+    result = module.main(
+        out=tmp_path, model="nonlocal", grid_points=64, t_end=0.05, cases=("N = 3",)
+    )
+    ring = result["N = 3"]
+    crossed = {ring["events"][f"cross {pair}"] for pair in ("1-3", "1-2", "2-3")}
+    assert len(crossed) == 1 and 0 < crossed.pop() < 0.05
+    assert ring["final"]["regime"] == "crossing"
+    assert ring["final"]["hydrodynamics_model"] == "nonlocal"
+    energy = np.array(ring["final"]["bending_energy"])
+    assert np.ptp(energy) < 1e-8 * energy.mean() and energy.mean() > 1
+    assert [p.name for p in tmp_path.glob("*.png")] == ["n_filaments_nonlocal.png"]
+    with pytest.raises(ValueError, match=r"^cases must be among \['N = 3', "):
+        module.main(out=tmp_path, cases=("N = 4",))
