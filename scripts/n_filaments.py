@@ -96,7 +96,7 @@ def main(
     """Draw Figs. 9 and 10 in `model`; return the crossing and bundling times.
 
     `cases` (default all) names the rows to run, keys of :data:`CASES`."""
-    suffix, note = model_suffix(model), model_note(model)
+    suffix, in_model = model_suffix(model), model_note(model)
     unknown = set(cases or ()) - set(CASES)
     if unknown:
         raise ValueError(f"cases must be among {list(CASES)}, got {sorted(unknown)}")
@@ -126,7 +126,7 @@ def main(
             note = validity_note(validity(pos, scene.eps_a, scene.eps_h))
             text += f"\n{note}" if note else ""
             if k == 0:
-                text = f"{labels[name]}{note}\n{text}"
+                text = f"{labels[name]}{in_model}\n{text}"
             plot_shapes_3d(pos, ax, title=text, lim=lim, numbers=True)
     save_figure(fig, out / f"n_filaments{suffix}.png")
     return results

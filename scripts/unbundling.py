@@ -148,7 +148,7 @@ def main(
     unknown = set(cases) - set(CASES)
     if unknown:
         raise ValueError(f"cases must be among {list(CASES)}, got {sorted(unknown)}")
-    suffix, note = model_suffix(model), model_note(model)
+    suffix, in_model = model_suffix(model), model_note(model)
     results = {}
     cols = len(SNAPSHOTS) + 2
     fig = plt.figure(figsize=(2.9 * cols, 3.1 * len(cases)))
@@ -220,7 +220,8 @@ def main(
             )
     fig.suptitle(
         f"Figs. 11 and 12: unbundling, Bu read as {word}; blue co-rotating, orange "
-        f"counter-rotating (red dot at the base); x, y at one equal scale per row{note}",
+        f"counter-rotating (red dot at the base); x, y at one equal scale per row"
+        f"{in_model}",
         fontsize=10,
         y=0.995,
     )
