@@ -34,8 +34,8 @@ import numpy as np  # noqa: E402
 
 COLORS = plt.rcParams["axes.prop_cycle"].by_key()["color"]
 FIGURE_MODELS = ("local", "nonlocal")
-"""tuple: the hydrodynamics models the paper's figure scripts draw (``--model``);
-the scene's ``hydrodynamics_model``"""
+"""tuple: the hydrodynamics models the paper's figure scripts draw (a scene's
+``hydrodynamics_model``)"""
 
 
 def shape_limit(*positions: np.ndarray, pad: float = 1.1) -> float:
