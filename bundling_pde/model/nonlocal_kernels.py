@@ -10,10 +10,13 @@ a named compiled function with its Jacobian beside it:
   integrals :math:`S_1, S_3` of a straight line);
 * the **remainder** :math:`\int_0^1 [K - K_0]\, ds'` of each kernel whose form is
   ``nonlocal``, one Gauss-Legendre node at a time, on panels graded toward
-  :math:`s_k` (:func:`graded_panels`).
+  :math:`s_k` near it and on the far panels of
+  :mod:`~bundling_pde.model.nonlocal_panels` (whose nodes and interpolated
+  densities are tabled once per call) beyond.
 
 :func:`pair_kernel` builds one kernel per combination of forms (and with or without
-the Jacobian), compiled once and cached on disk; a kernel that is ``off`` is not in it.
+the Jacobian), compiled once per process (not cached on disk: see the comment in
+:func:`_quadrature_kernel`); a kernel that is ``off`` is not in it.
 
 Shared arguments: ``coef = (e2, bu, eh, c_stk, ln_eps_a, ln_eps_h)`` with
 ``e2`` :math:`= \epsilon_h^2` and ``c_stk`` :math:`= 1/(2\ln(1/\epsilon_a))`. The
@@ -25,7 +28,6 @@ Jacobian arrays are ``jgi[k]`` (derivative with respect to :math:`\mathbf r_i(s_
    :nosignatures:
 
    pair_kernel
-   graded_panels
 """
 
 from __future__ import annotations
@@ -37,6 +39,14 @@ import numba as nb
 import numpy as np
 from numba.extending import register_jitable
 
+from .nonlocal_panels import (
+    MIN_HALF_PANEL,  # noqa: F401 - re-exported (its old home, named in docs/faults.md)
+    far_cells,
+    far_table,
+    graded_panels,
+    graded_panels_within,
+    lagrange6,
+)
 from .terms import (
     add8,
     rotlet,
@@ -45,12 +55,6 @@ from .terms import (
     stokeslet_coefficient_ln,
 )
 from .terms import stokeslet_jacobian as stokeslet_separation_jacobian
-
-MIN_HALF_PANEL = 1e-13
-"""float: narrowest half-width of the central quadrature panel, about 450 units of
-round-off of s in [0, 1]; the panels then number at most about 2 log2(max_panel/n /
-1e-13) + 2 n/max_panel, within the kernel's arrays"""
-
 
 KERNEL_FORMS = ("off", "local", "straight", "nonlocal")
 """tuple: forms of each kernel: ``off``, ``local`` (the paper's PDE), ``straight``
@@ -397,75 +401,30 @@ def _no_scatter(k, m0, cw, j, jgi, jgj):  # pragma: no cover - compiled
 # -- quadrature ---------------------------------------------------------------------------
 
 
-@nb.njit(cache=True)
-def lagrange6(sp, n, w):  # pragma: no cover - compiled
-    """First index m0 and weights w[0:6] of the degree-5 interpolant at `sp` from the
-    cell-centred values m0..m0+5."""
-    x = sp * n - 0.5
-    m0 = int(math.floor(x)) - 2
-    if m0 < 0:
-        m0 = 0
-    if m0 > n - 6:
-        m0 = n - 6
-    t = x - m0
-    for ll in range(6):
-        v = 1.0
-        for k in range(6):
-            if k != ll:
-                v *= (t - k) / (ll - k)
-        w[ll] = v
-    return m0
-
-
-@nb.njit(cache=True)
-def graded_panels(s, a, max_len, lo, hi):  # pragma: no cover - compiled
-    """Panels [lo, hi) graded toward `s`: a central one of half-width min(a, max_len)
-    / 2 (at least :data:`MIN_HALF_PANEL`), then panels as long as their distance
-    from `s`, capped at `max_len`. Returns their number."""
-    npan = 0
-    # at least MIN_HALF_PANEL: a narrower panel would not move s + c0 off s in double
-    # precision, and the panels would never grow (an endless loop writing past lo/hi
-    # when two points coincide, a -> 0)
-    c0 = max(min(0.5 * a, 0.5 * max_len), MIN_HALF_PANEL)
-    lo[npan] = max(0.0, s - c0)
-    hi[npan] = min(1.0, s + c0)
-    npan += 1
-    start = s + c0
-    while start < 1.0:
-        end = min(start + min(start - s, max_len), 1.0)
-        lo[npan] = start
-        hi[npan] = end
-        npan += 1
-        start = end
-    start = s - c0
-    while start > 0.0:
-        end = max(start - min(s - start, max_len), 0.0)
-        lo[npan] = end
-        hi[npan] = start
-        npan += 1
-        start = end
-    return npan
-
-
 @register_jitable(inline="always")
-def _node_geometry(pi, pj, fj, k, s, sp, cw, m0, e2, a2):  # pragma: no cover
-    """The node and target tuples of the node parts at the node `sp`."""
+def _interpolate(pj, fj, m0, cw):  # pragma: no cover - compiled
+    """Position and force density of filament j at a node from its stencil."""
     qx = qy = gx = gy = 0.0
     for ll in range(6):
         qx += cw[ll] * pj[0, m0 + ll]
         qy += cw[ll] * pj[1, m0 + ll]
         gx += cw[ll] * fj[0, m0 + ll]
         gy += cw[ll] * fj[1, m0 + ll]
+    return qx, qy, gx, gy
+
+
+@register_jitable(inline="always")
+def _node_geometry(pi, fj, k, s, sp, q, e2, a2):  # pragma: no cover
+    """The node and target tuples of the node parts at the node `sp` where filament
+    j has position and force `q` = (x, y, Fx, Fy)."""
+    qx, qy, gx, gy = q
     dx = pi[0, k] - qx
     dy = pi[1, k] - qy
     dl = s - sp
     ir = 1.0 / math.sqrt(dl * dl + e2 * (dx * dx + dy * dy))
     ir0 = 1.0 / math.sqrt(dl * dl + a2)
-    d0x = pi[0, k] - pj[0, k]
-    d0y = pi[1, k] - pj[1, k]
     node = (dx, dy, gx, gy, ir, ir * ir * ir)
-    target = (d0x, d0y, fj[0, k], fj[1, k], ir0, ir0 * ir0 * ir0)
-    return node, target
+    return node, ir0
 
 
 @cache
@@ -513,7 +472,44 @@ def _straight_kernel(at_target):
 
 
 def _quadrature_kernel(at_target, node_value, node_jacobian, scatter):
-    """Pair kernel with the remainder of the nonlocal forms on graded panels."""
+    """Pair kernel with the remainder of the nonlocal forms: graded panels near
+    each target, the far panels of :mod:`~bundling_pde.model.nonlocal_panels` from
+    one table per call."""
+
+    @register_jitable(inline="always")
+    def at_node(k, s, sp, wq, m0, cw, q, d0, pi, fj, coef, a2, rate, jgi, jgj, jw):
+        node, ir0 = _node_geometry(pi, fj, k, s, sp, q, coef[0], a2)
+        target = (d0[0], d0[1], d0[2], d0[3], ir0, ir0 * ir0 * ir0)
+        vx, vy = node_value(k, wq, m0, cw, node, target, coef, jw)
+        rate[0, k] += vx
+        rate[1, k] += vy
+        j = node_jacobian(k, wq, m0, cw, node, target, coef, jw)
+        scatter(k, m0, cw, j, jgi, jgj)
+
+    @register_jitable
+    def on_panels(k, s, npan, lo, hi, xg, wg, cw, d0, pi, pj, fj, coef, a2, out):
+        n = pi.shape[1]
+        rate, jgi, jgj, jw = out
+        for p in range(npan):
+            half = 0.5 * (hi[p] - lo[p])
+            if half <= 0.0:
+                continue
+            mid = 0.5 * (hi[p] + lo[p])
+            for q in range(xg.shape[0]):
+                sp = mid + half * xg[q]
+                m0 = lagrange6(sp, n, cw)
+                val = _interpolate(pj, fj, m0, cw)
+                at_node(k, s, sp, half * wg[q], m0, cw, val, d0, pi, fj, coef, a2,
+                        rate, jgi, jgj, jw)  # fmt: skip
+
+    @register_jitable
+    def on_far_panel(k, s, g, table, d0, pi, fj, coef, a2, out):
+        sp, wq, m0, cw, val = table
+        rate, jgi, jgj, jw = out
+        for q in range(sp.shape[1]):
+            v = (val[g, q, 0], val[g, q, 1], val[g, q, 2], val[g, q, 3])
+            at_node(k, s, sp[g, q], wq[g, q], m0[g, q], cw[g, q], v, d0, pi, fj,
+                    coef, a2, rate, jgi, jgj, jw)  # fmt: skip
 
     # not cache=True: numba's disk cache keys a closure by its code and the pickled
     # cells, and the composed parts pickle alike, so one combination's machine code
@@ -523,33 +519,52 @@ def _quadrature_kernel(at_target, node_value, node_jacobian, scatter):
         pi, pj, fj, s_grid, coef, xg, wg, max_len, rate, jgi, jgj, jw
     ):  # pragma: no cover
         n = s_grid.shape[0]
-        e2, eh = coef[0], coef[2]
+        eh = coef[2]
+        out = (rate, jgi, jgj, jw)
         cw = np.empty(6)
         lo = np.empty(int(2.0 / max_len) + 256)
         hi = np.empty_like(lo)
+        cells = far_cells(max_len, n)
+        nq = xg.shape[0]
+        rows = max(n - cells, 1)
+        table = (
+            np.empty((rows, nq)), np.empty((rows, nq)), np.empty((rows, nq), np.int64),
+            np.empty((rows, nq, 6)), np.empty((rows, nq, 4)),
+        )  # fmt: skip
+        if cells:
+            far_table(pj, fj, s_grid, cells, xg, wg, *table)
         for k in range(n):
             s = s_grid[k]
             d0x = pi[0, k] - pj[0, k]
             d0y = pi[1, k] - pj[1, k]
             at_target(k, s, d0x, d0y, fj[0, k], fj[1, k], coef, rate, jgi, jgj, jw)
             a = eh * math.sqrt(d0x * d0x + d0y * d0y)
-            npan = graded_panels(s, a, max_len, lo, hi)
-            for p in range(npan):
-                half = 0.5 * (hi[p] - lo[p])
-                if half <= 0.0:
-                    continue
-                mid = 0.5 * (hi[p] + lo[p])
-                for q in range(xg.shape[0]):
-                    sp = mid + half * xg[q]
-                    wq = half * wg[q]
-                    m0 = lagrange6(sp, n, cw)
-                    node, target = _node_geometry(
-                        pi, pj, fj, k, s, sp, cw, m0, e2, a * a
-                    )
-                    vx, vy = node_value(k, wq, m0, cw, node, target, coef, jw)
-                    rate[0, k] += vx
-                    rate[1, k] += vy
-                    j = node_jacobian(k, wq, m0, cw, node, target, coef, jw)
-                    scatter(k, m0, cw, j, jgi, jgj)
+            d0 = (d0x, d0y, fj[0, k], fj[1, k])
+            if not cells:
+                npan = graded_panels(s, a, max_len, lo, hi)
+                on_panels(k, s, npan, lo, hi, xg, wg, cw, d0, pi, pj, fj, coef, a * a,
+                          out)  # fmt: skip
+                continue
+            left = s_grid[k - cells] if k >= cells else 0.0
+            right = s_grid[k + cells] if k + cells < n else 1.0
+            npan = graded_panels_within(s, a, max_len, left, right, lo, hi)
+            # the far zone: whole panels from the table, then the rest to each end
+            g = k + cells
+            while g + cells < n:
+                on_far_panel(k, s, g, table, d0, pi, fj, coef, a * a, out)
+                g += cells
+            if k + cells < n:
+                lo[npan] = s_grid[g]
+                hi[npan] = 1.0
+                npan += 1
+            g = k - cells
+            while g - cells >= 0:
+                on_far_panel(k, s, g - cells, table, d0, pi, fj, coef, a * a, out)
+                g -= cells
+            if k >= cells:
+                lo[npan] = 0.0
+                hi[npan] = s_grid[g]
+                npan += 1
+            on_panels(k, s, npan, lo, hi, xg, wg, cw, d0, pi, pj, fj, coef, a * a, out)
 
     return kernel
