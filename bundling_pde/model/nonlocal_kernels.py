@@ -40,9 +40,11 @@ import numpy as np
 from numba.extending import register_jitable
 
 from .nonlocal_panels import (
-    MIN_HALF_PANEL,  # noqa: F401 - re-exported (its old home, named in docs/faults.md)
+    FAR_TOLERANCE,
     far_cells,
+    far_orders,
     far_table,
+    gauss_legendre,
     graded_panels,
     graded_panels_within,
     lagrange6,
@@ -428,11 +430,18 @@ def _node_geometry(pi, fj, k, s, sp, q, e2, a2):  # pragma: no cover
 
 
 @cache
-def pair_kernel(rotlet_form: str, stokeslet_form: str, jacobian: bool):
+def pair_kernel(
+    rotlet_form: str,
+    stokeslet_form: str,
+    jacobian: bool,
+    far_tol: float = FAR_TOLERANCE,
+):
     """The compiled pair flow ``kernel(pi, pj, fj, s_grid, coef, xg, wg, max_len,
     rate, jgi, jgj, jw)`` with the given forms of the two kernels
     (:data:`KERNEL_FORMS`), with or without its Jacobian; built once per
-    combination."""
+    combination. `far_tol` bounds the error estimate of a far panel that decides
+    its number of nodes (:func:`~bundling_pde.model.nonlocal_panels.far_orders`;
+    0: ``len(xg)`` nodes on every panel)."""
     forms = (("rotlet", rotlet_form), ("stokeslet", stokeslet_form))
     straight, values, jacobians = [], [], []
     for name, form in forms:
@@ -449,7 +458,9 @@ def pair_kernel(rotlet_form: str, stokeslet_form: str, jacobian: bool):
     node_value = _node_sum(tuple(values), 2)
     node_jacobian = _node_sum(tuple(jacobians), 8) if jacobian else _no_node_jacobian
     scatter = _scatter_node if jacobian else _no_scatter
-    return _quadrature_kernel(at_target, node_value, node_jacobian, scatter)
+    return _quadrature_kernel(
+        at_target, node_value, node_jacobian, scatter, float(far_tol)
+    )
 
 
 def _straight_kernel(at_target):
@@ -471,7 +482,36 @@ def _straight_kernel(at_target):
     return kernel
 
 
-def _quadrature_kernel(at_target, node_value, node_jacobian, scatter):
+@nb.njit(cache=True)
+def _far_tables(pj, fj, s_grid, cells, xg, wg, orders):  # pragma: no cover
+    """:func:`~bundling_pde.model.nonlocal_panels.far_table` for each order in
+    `orders` (level ``len(xg) - q`` holds the q-point rule; ``len(xg)`` points are
+    `xg`, `wg`), and `s_grid`."""
+    nq = xg.shape[0]
+    rows, levels = max(s_grid.shape[0] - cells, 1), nq - orders.min() + 1
+    table = (
+        np.zeros((levels, rows, nq)), np.zeros((levels, rows, nq)),
+        np.zeros((levels, rows, nq), np.int64), np.zeros((levels, rows, nq, 6)),
+        np.zeros((levels, rows, nq, 4)), s_grid,
+    )  # fmt: skip
+    if not cells:
+        return table
+    x, w = np.empty(nq), np.empty(nq)
+    for lev in range(levels):
+        q = nq - lev
+        if not np.any(orders == q):
+            continue
+        if lev == 0:
+            x[:], w[:] = xg, wg
+        else:
+            gauss_legendre(q, x, w)
+        sp, wq, m0, cw, val, _ = table
+        far_table(pj, fj, s_grid, cells, x[:q], w[:q], sp[lev], wq[lev], m0[lev],
+                  cw[lev], val[lev])  # fmt: skip
+    return table
+
+
+def _quadrature_kernel(at_target, node_value, node_jacobian, scatter, far_tol):
     """Pair kernel with the remainder of the nonlocal forms: graded panels near
     each target, the far panels of :mod:`~bundling_pde.model.nonlocal_panels` from
     one table per call."""
@@ -503,13 +543,37 @@ def _quadrature_kernel(at_target, node_value, node_jacobian, scatter):
                         rate, jgi, jgj, jw)  # fmt: skip
 
     @register_jitable
-    def on_far_panel(k, s, g, table, d0, pi, fj, coef, a2, out):
-        sp, wq, m0, cw, val = table
+    def on_far_panel(k, s, g, lev, table, d0, pi, fj, coef, a2, out):
+        sp, wq, m0, cw, val, _ = table
         rate, jgi, jgj, jw = out
-        for q in range(sp.shape[1]):
-            v = (val[g, q, 0], val[g, q, 1], val[g, q, 2], val[g, q, 3])
-            at_node(k, s, sp[g, q], wq[g, q], m0[g, q], cw[g, q], v, d0, pi, fj,
-                    coef, a2, rate, jgi, jgj, jw)  # fmt: skip
+        for q in range(sp.shape[2] - lev):
+            v = (val[lev, g, q, 0], val[lev, g, q, 1], val[lev, g, q, 2],
+                 val[lev, g, q, 3])  # fmt: skip
+            at_node(k, s, sp[lev, g, q], wq[lev, g, q], m0[lev, g, q], cw[lev, g, q],
+                    v, d0, pi, fj, coef, a2, rate, jgi, jgj, jw)  # fmt: skip
+
+    @register_jitable
+    def far_zone(k, s, cells, orders, table, d0, pi, fj, coef, a2, out, lo, hi, npan):
+        """The tabled far panels on both sides of s_k; the rest to each end is
+        appended to the panels `lo`, `hi`; returns their new number."""
+        n, nq = pi.shape[1], table[0].shape[2]
+        s_grid = table[5]
+        g, j = k + cells, 0
+        while g + cells < n:
+            on_far_panel(k, s, g, nq - orders[j], table, d0, pi, fj, coef, a2, out)
+            g, j = g + cells, j + 1
+        if k + cells < n:
+            lo[npan], hi[npan] = s_grid[g], 1.0
+            npan += 1
+        g, j = k - cells, 0
+        while g - cells >= 0:
+            lev = nq - orders[j]
+            on_far_panel(k, s, g - cells, lev, table, d0, pi, fj, coef, a2, out)
+            g, j = g - cells, j + 1
+        if k >= cells:
+            lo[npan], hi[npan] = 0.0, s_grid[g]
+            npan += 1
+        return npan
 
     # not cache=True: numba's disk cache keys a closure by its code and the pickled
     # cells, and the composed parts pickle alike, so one combination's machine code
@@ -525,14 +589,8 @@ def _quadrature_kernel(at_target, node_value, node_jacobian, scatter):
         lo = np.empty(int(2.0 / max_len) + 256)
         hi = np.empty_like(lo)
         cells = far_cells(max_len, n)
-        nq = xg.shape[0]
-        rows = max(n - cells, 1)
-        table = (
-            np.empty((rows, nq)), np.empty((rows, nq)), np.empty((rows, nq), np.int64),
-            np.empty((rows, nq, 6)), np.empty((rows, nq, 4)),
-        )  # fmt: skip
-        if cells:
-            far_table(pj, fj, s_grid, cells, xg, wg, *table)
+        orders = far_orders(far_tol, xg.shape[0], n // max(cells, 1) + 1)
+        table = _far_tables(pj, fj, s_grid, cells, xg, wg, orders)
         for k in range(n):
             s = s_grid[k]
             d0x = pi[0, k] - pj[0, k]
@@ -540,31 +598,14 @@ def _quadrature_kernel(at_target, node_value, node_jacobian, scatter):
             at_target(k, s, d0x, d0y, fj[0, k], fj[1, k], coef, rate, jgi, jgj, jw)
             a = eh * math.sqrt(d0x * d0x + d0y * d0y)
             d0 = (d0x, d0y, fj[0, k], fj[1, k])
-            if not cells:
+            if cells:
+                left = s_grid[k - cells] if k >= cells else 0.0
+                right = s_grid[k + cells] if k + cells < n else 1.0
+                npan = graded_panels_within(s, a, max_len, left, right, lo, hi)
+                npan = far_zone(k, s, cells, orders, table, d0, pi, fj, coef, a * a,
+                                out, lo, hi, npan)  # fmt: skip
+            else:
                 npan = graded_panels(s, a, max_len, lo, hi)
-                on_panels(k, s, npan, lo, hi, xg, wg, cw, d0, pi, pj, fj, coef, a * a,
-                          out)  # fmt: skip
-                continue
-            left = s_grid[k - cells] if k >= cells else 0.0
-            right = s_grid[k + cells] if k + cells < n else 1.0
-            npan = graded_panels_within(s, a, max_len, left, right, lo, hi)
-            # the far zone: whole panels from the table, then the rest to each end
-            g = k + cells
-            while g + cells < n:
-                on_far_panel(k, s, g, table, d0, pi, fj, coef, a * a, out)
-                g += cells
-            if k + cells < n:
-                lo[npan] = s_grid[g]
-                hi[npan] = 1.0
-                npan += 1
-            g = k - cells
-            while g - cells >= 0:
-                on_far_panel(k, s, g - cells, table, d0, pi, fj, coef, a * a, out)
-                g -= cells
-            if k >= cells:
-                lo[npan] = 0.0
-                hi[npan] = s_grid[g]
-                npan += 1
             on_panels(k, s, npan, lo, hi, xg, wg, cw, d0, pi, pj, fj, coef, a * a, out)
 
     return kernel

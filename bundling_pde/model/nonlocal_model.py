@@ -79,7 +79,9 @@ straight-line part plus the remainder :math:`\int_0^1 [K(s_k, s') - K_0(s_k, s')
 integrated by Gauss-Legendre panels (``order`` nodes each) graded geometrically toward
 :math:`s_k`: a central panel :math:`|\Delta| \le a/2`, then panels whose length equals
 their distance from :math:`s_k`, all capped at ``max_panel`` grid spacings (so that the
-interpolated densities are resolved too). The panels are
+interpolated densities are resolved too); beyond ``max_panel`` spacings from
+:math:`s_k` the panels start at grid points and get fewer nodes the farther they are
+(``far_tol``, :mod:`~bundling_pde.model.nonlocal_panels`). The panels are
 symmetric about :math:`s_k` (except where an end clips them), so the odd first-order
 Taylor term of the remainder cancels. :math:`\mathbf r_j` and :math:`\mathbf F_j =
 -D_4 (\mathbf r_j - \mathbf r_{j,0})` are interpolated between grid points by local
@@ -108,9 +110,10 @@ from collections.abc import Callable
 import numpy as np
 from scipy import sparse
 
-from ..numerics.validate import positive
+from ..numerics.validate import nonnegative, positive
 from .full import BundlingPDE
 from .nonlocal_kernels import KERNEL_FORMS, pair_kernel
+from .nonlocal_panels import FAR_TOLERANCE
 from .operators import cell_centres, clamped_free_operators
 from .scene import Scene
 from .terms import REPULSION, chain
@@ -137,6 +140,7 @@ def pair_flow(
     stokeslet: str = "nonlocal",
     order: int = 8,
     max_panel: float = 4.0,
+    far_tol: float = FAR_TOLERANCE,
 ) -> np.ndarray:
     r"""The flow :math:`\mathbf v_M + \mathbf v_F` of filament j at the grid points of
     filament i (units of :math:`h_0/T_b`), for given positions (2, n) and force
@@ -151,11 +155,18 @@ def pair_flow(
             (:data:`~bundling_pde.model.nonlocal_kernels.KERNEL_FORMS`)
         order (int): Gauss-Legendre nodes per panel
         max_panel (float): largest panel length in grid spacings
+        far_tol (float): error estimate that sets the nodes of the far panels
+            (:func:`~bundling_pde.model.nonlocal_panels.far_orders`; 0: `order`)
     """
     pos_i = np.ascontiguousarray(pos_i, dtype=float)
     n = pos_i.shape[-1]
     out = np.zeros((2, n))
-    kernel = pair_kernel(_form(rotlet, "rotlet"), _form(stokeslet, "stokeslet"), False)
+    kernel = pair_kernel(
+        _form(rotlet, "rotlet"),
+        _form(stokeslet, "stokeslet"),
+        False,
+        nonnegative("far_tol", far_tol),
+    )
     kernel(
         pos_i,
         np.ascontiguousarray(pos_j, dtype=float),
@@ -210,6 +221,9 @@ class NonlocalPDE(BundlingPDE):
             bending coupling)
         order (int): Gauss-Legendre nodes per panel
         max_panel (float): largest panel length in grid spacings
+        far_tol (float): bound on the error estimate of a far panel that sets its
+            number of nodes (:func:`~bundling_pde.model.nonlocal_panels.far_orders`);
+            0 keeps `order` nodes on every panel
     """
 
     def __init__(
@@ -220,6 +234,7 @@ class NonlocalPDE(BundlingPDE):
         stokeslet: str | None = None,
         order: int = 8,
         max_panel: float = 4.0,
+        far_tol: float = FAR_TOLERANCE,
     ):
         super().__init__(scene)
         model = getattr(scene, "hydrodynamics_model", "nonlocal")
@@ -235,6 +250,7 @@ class NonlocalPDE(BundlingPDE):
         if int(order) != order or not 2 <= order <= 32:
             raise ValueError(f"order must be an integer in [2, 32], got {order}")
         positive("max_panel", max_panel)
+        self.far_tol = nonnegative("far_tol", far_tol)
         self.rotlet = rotlet
         self.stokeslet = stokeslet
         self.order = int(order)
@@ -263,7 +279,7 @@ class NonlocalPDE(BundlingPDE):
                     continue
                 # no rotlet of a still filament
                 rotlet = self.rotlet if bu[j] != 0 else "off"
-                kernel = pair_kernel(rotlet, self.stokeslet, jac)
+                kernel = pair_kernel(rotlet, self.stokeslet, jac, self.far_tol)
                 arrays = _NO_JACOBIAN
                 if jac:
                     arrays = (np.zeros((n, 2, 2)), *np.zeros((2, 2, n, 2, n)))

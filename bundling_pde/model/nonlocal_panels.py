@@ -13,7 +13,20 @@ Per target :math:`s_k` on the cell-centred grid (spacing :math:`h = 1/n`) the in
 With :math:`P` an integer the far panels start at grid points, so every target meets
 the same ones: their nodes, the degree-5 Lagrange weights there and the interpolated
 position and force of filament j are computed once per pair (:func:`far_table`), not
-once per target. (With :math:`a \ge P h` these are the panels of the graded rule
+once per target.
+
+**Fewer nodes far away.** The kernels are analytic in :math:`s'` but at
+:math:`s' = s_k \pm i a`, so on a far panel of length :math:`L` whose near end is
+:math:`D` from :math:`s_k` the error of :math:`q` Gauss-Legendre nodes is bounded by
+a constant times :math:`\rho^{-2q}`, with :math:`\rho = z + \sqrt{z^2 - 1}` the
+Bernstein ellipse through the singularity, :math:`z \ge 1 + 2D/L` (taking
+:math:`a \to 0`, the worst case). The :math:`j`-th far panel (:math:`D = (j+1) L`)
+gets the fewest nodes with :math:`\rho^{-2q} \le` ``tol``, at least
+:data:`FAR_MIN_ORDER` and at most ``order`` (:func:`far_orders`): with the default
+:data:`FAR_TOLERANCE` and eight nodes 8, 7, 6, 5, 5, 5, 5, then 4 from the eighth far
+panel on. The densities are degree-5
+interpolants, so four nodes per four cells still integrate them to the order of the
+interpolation. (With :math:`a \ge P h` these are the panels of the graded rule
 capped at :math:`P h` exactly; with :math:`a < P h` the graded panels stop at the
 near zone's edge instead of crossing it.)
 
@@ -24,6 +37,8 @@ near zone's edge instead of crossing it.)
    graded_panels_within
    lagrange6
    far_table
+   far_orders
+   gauss_legendre
 """
 
 from __future__ import annotations
@@ -31,6 +46,14 @@ from __future__ import annotations
 import math
 
 import numba as nb
+import numpy as np
+
+FAR_TOLERANCE = 1e-12
+"""float: default bound on the Gauss-Legendre error estimate of a far panel, relative
+to the panel's integrand (:func:`far_orders`); 0 keeps ``order`` nodes on every panel"""
+
+FAR_MIN_ORDER = 4
+"""int: fewest nodes of a far panel (one per cell on the default panels of four)"""
 
 MIN_HALF_PANEL = 1e-13
 """float: narrowest half-width of the central quadrature panel, about 450 units of
@@ -140,3 +163,41 @@ def far_table(pj, fj, s_grid, cells, xg, wg, sp, wq, m0, cw, val):  # pragma: no
             val[g, q, 1] = qy
             val[g, q, 2] = gx
             val[g, q, 3] = gy
+
+
+@nb.njit(cache=True)
+def gauss_legendre(q, x, w):  # pragma: no cover - compiled
+    """Nodes x[0:q] (ascending) and weights w[0:q] of the q-point Gauss-Legendre rule
+    on [-1, 1] (Newton's method on the Legendre recurrence)."""
+    for i in range(q):
+        z = math.cos(math.pi * (i + 0.75) / (q + 0.5))
+        dp = 1.0
+        for _ in range(100):
+            p0, p1 = 1.0, z
+            for m in range(2, q + 1):
+                p0, p1 = p1, ((2 * m - 1) * z * p1 - (m - 1) * p0) / m
+            dp = q * (z * p1 - p0) / (z * z - 1.0)
+            dz = p1 / dp
+            z -= dz
+            if abs(dz) <= 1e-16:
+                break
+        x[q - 1 - i] = z
+        w[q - 1 - i] = 2.0 / ((1.0 - z * z) * dp * dp)
+
+
+@nb.njit(cache=True)
+def far_orders(tol, order, count):  # pragma: no cover - compiled
+    r"""Nodes of the far panels j = 0 .. count - 1: the fewest q in
+    [:data:`FAR_MIN_ORDER`, `order`] with :math:`\rho_j^{-2q} \le` `tol`,
+    :math:`\rho_j = z + \sqrt{z^2 - 1}`, :math:`z = 2j + 3`; `order` for all if
+    `tol` <= 0."""
+    out = np.full(max(count, 1), order, np.int64)
+    if tol <= 0.0:
+        return out
+    low = min(FAR_MIN_ORDER, order)
+    for j in range(count):
+        z = 2.0 * j + 3.0
+        log_rho = math.log(z + math.sqrt(z * z - 1.0))
+        q = int(math.ceil(math.log(1.0 / tol) / (2.0 * log_rho)))
+        out[j] = min(max(q, low), order)
+    return out

@@ -10,6 +10,11 @@ from scipy.integrate import quad
 from bundling_pde.model.factory import make_pde
 from bundling_pde.model.full import BundlingPDE
 from bundling_pde.model.nonlocal_model import NonlocalPDE, pair_flow
+from bundling_pde.model.nonlocal_panels import (
+    FAR_TOLERANCE,
+    far_orders,
+    gauss_legendre,
+)
 from bundling_pde.model.operators import cell_centres, clamped_free_operators
 from bundling_pde.model.scene import Scene
 from bundling_pde.numerics.newton import newton_steady_state
@@ -138,6 +143,71 @@ def test_quadrature_converges_at_close_approach(d):
         errors.append(err / scale)
     assert errors[2] < 1e-9
     assert slope([32, 64], errors[:2]) < -5
+
+
+def _flow_error(d, n, **options) -> float:
+    """Largest error of pair_flow against the adaptive reference at five targets,
+    relative to the largest flow there."""
+    eps_h, eps_a = 0.1, 1e-3
+    s = cell_centres(n)
+    ri, rj = _geometry(s, d)
+    flow = pair_flow(ri, rj, _force(s), 1.0, eps_a, eps_h, **options)
+    err = scale = 0.0
+    for t in (0.03, 0.25, 0.5, 0.77, 0.97):
+        k = int(round(t * n - 0.5))
+        ref = _reference(s[k], d, eps_h, eps_a)
+        err = max(err, np.abs(flow[:, k] - ref).max())
+        scale = max(scale, np.abs(ref).max())
+    return err / scale
+
+
+def test_far_panels_take_fewer_nodes_only_away_from_the_target():
+    """The default rule keeps every node on the far panel next to the near zone and
+    falls to four on the distant ones; with `far_tol` = 0 all keep `order`."""
+    orders = far_orders(FAR_TOLERANCE, 8, 31)
+    assert orders[0] == 8 and orders[-1] == 4
+    assert np.all(np.diff(orders) <= 0) and orders.sum() < 0.6 * 8 * 31
+    assert np.all(far_orders(0.0, 8, 31) == 8)
+    for q in (2, 5, 8):
+        x, w = np.empty(q), np.empty(q)
+        gauss_legendre(q, x, w)
+        xr, wr = np.polynomial.legendre.leggauss(q)
+        assert np.abs(x - xr).max() < 1e-15 and np.abs(w - wr).max() < 1e-14
+
+
+@pytest.mark.parametrize("d", [0.8, 0.03])
+def test_far_node_reduction_keeps_the_quadrature_error(d):
+    """Fewer far nodes change the flow by far less than the quadrature error at
+    n = 128, also at close approach (eps_h d below the grid spacing); the same few
+    nodes on every far panel, the one next to the near zone too (`far_tol` = 1), or
+    on every panel (order 4) lose that accuracy."""
+    n = 128
+    s = cell_centres(n)
+    ri, rj = _geometry(s, d)
+    args = (ri, rj, _force(s), 1.0, 1e-3, 0.1)
+    full = pair_flow(*args, far_tol=0.0)
+    reduced = pair_flow(*args)
+    assert np.abs(reduced - full).max() < 1e-11 * np.abs(full).max()
+    error = _flow_error(d, n)
+    assert error < 1e-10
+    assert _flow_error(d, n, far_tol=1.0) > 10 * error
+    assert _flow_error(d, n, order=4) > 10 * error
+
+
+def test_tabled_far_panels_equal_the_graded_rule():
+    """With eps_h d above the panel cap every panel of the graded rule starts at a
+    grid point; the tabled far panels (max_panel = 4) must give the graded rule's
+    flow (max_panel a hair above 4, where nothing is tabled): a far panel missed or
+    counted twice would change it by percents."""
+    n = 64
+    s = cell_centres(n)
+    ri, rj = _geometry(s, 0.8)  # a = 0.08 > 4 / 64
+    args = (ri, rj, _force(s), 2.0, 1e-3, 0.1)
+    tabled = pair_flow(*args, far_tol=0.0)
+    graded = pair_flow(*args, far_tol=0.0, max_panel=4.0 + 1e-8)
+    assert np.abs(tabled - graded).max() < 1e-12 * np.abs(graded).max()
+    with pytest.raises(ValueError, match="far_tol"):
+        NonlocalPDE(Scene.two_filaments(2.0), far_tol=-1e-3)
 
 
 @pytest.mark.parametrize("form", ["nonlocal", "straight"])
