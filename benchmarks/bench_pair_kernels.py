@@ -1,8 +1,9 @@
 """The nonlocal pair kernels (bundling_pde.model.nonlocal_kernels): cost and accuracy.
 
 Each package copy named on the command line (a directory holding ``bundling_pde``;
-``.`` is this worktree) is measured in its own process, one after the other in one
-run, in CPU seconds (``time.process_time``):
+``.`` is this worktree) is measured in its own process, the copies in turn, in CPU
+seconds (``time.process_time``); with ``--rounds R`` the turns are repeated R times
+and each time is the least of the R (the machine is shared):
 
 * the first-call compile time of the nonlocal rate kernel and of its Jacobian kernel;
 * per call at n = 128, for the symmetric pair (Bu = 30), three asymmetric filaments
@@ -13,7 +14,8 @@ run, in CPU seconds (``time.process_time``):
 * with ``--tips``: the steady tips (Newton) of the pair at Bu = 2 and of the three
   filaments, eps_a = 1e-2, on n = 64, 128, 256, printed to compare across copies.
 
-    python benchmarks/bench_pair_kernels.py /tmp/main-copy . [--tips]
+    git archive main bundling_pde | tar -x -C /tmp/main-copy
+    python benchmarks/bench_pair_kernels.py /tmp/main-copy . [--rounds 2] [--tips]
 """
 
 from __future__ import annotations
@@ -135,13 +137,19 @@ def steady_tips() -> dict:
     return out
 
 
-def main(copies: list[str], tips: bool) -> None:
+def main(copies: list[str], tips: bool, rounds: int) -> None:
+    """Run the copies in turn, `rounds` times; each time is the least over rounds."""
     results = {}
-    for path in copies:
-        cmd = [sys.executable, __file__, "--worker", os.path.abspath(path)]
-        cmd += ["--tips"] if tips else []
-        proc = subprocess.run(cmd, capture_output=True, text=True, check=True)
-        results[path] = json.loads(proc.stdout.splitlines()[-1])
+    for r in range(rounds):
+        for path in copies:
+            cmd = [sys.executable, __file__, "--worker", os.path.abspath(path)]
+            cmd += ["--tips"] if tips and r == 0 else []
+            proc = subprocess.run(cmd, capture_output=True, text=True, check=True)
+            new = json.loads(proc.stdout.splitlines()[-1])
+            old = results.setdefault(path, new)
+            for k, v in new.items():
+                if not k.startswith("tips") and k.endswith("s)"):
+                    old[k] = min(old[k], v)
     keys = [k for k in results[copies[0]] if not k.startswith("tips")]
     print(f"{'':38s}" + "".join(f"{c[-14:]:>16s}" for c in copies))
     for k in keys:
@@ -170,10 +178,11 @@ if __name__ == "__main__":
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("copies", nargs="*", default=["."])
     parser.add_argument("--tips", action="store_true")
+    parser.add_argument("--rounds", type=int, default=2)
     parser.add_argument("--worker", metavar="PATH", help="measure the copy at PATH")
     args = parser.parse_args()
     if args.worker:
         use_copy(args.worker)
         print(json.dumps(worker(args.tips)))
     else:
-        main(args.copies, args.tips)
+        main(args.copies, args.tips, args.rounds)
