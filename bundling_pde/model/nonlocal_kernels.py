@@ -43,8 +43,7 @@ from .nonlocal_panels import (
     FAR_TOLERANCE,
     far_cells,
     far_orders,
-    far_table,
-    gauss_legendre,
+    far_tables,
     graded_panels,
     graded_panels_within,
     lagrange6,
@@ -482,49 +481,9 @@ def _straight_kernel(at_target):
     return kernel
 
 
-@nb.njit(cache=True)
-def _far_tables(pj, fj, s_grid, cells, xg, wg, orders):  # pragma: no cover
-    """:func:`~bundling_pde.model.nonlocal_panels.far_table` for each order in
-    `orders` (level ``len(xg) - q`` holds the q-point rule; ``len(xg)`` points are
-    `xg`, `wg`), and `s_grid`."""
-    nq = xg.shape[0]
-    rows, levels = max(s_grid.shape[0] - cells, 1), nq - orders.min() + 1
-    table = (
-        np.zeros((levels, rows, nq)), np.zeros((levels, rows, nq)),
-        np.zeros((levels, rows, nq), np.int64), np.zeros((levels, rows, nq, 6)),
-        np.zeros((levels, rows, nq, 4)), s_grid,
-    )  # fmt: skip
-    if not cells:
-        return table
-    x, w = np.empty(nq), np.empty(nq)
-    for lev in range(levels):
-        q = nq - lev
-        if not np.any(orders == q):
-            continue
-        if lev == 0:
-            x[:], w[:] = xg, wg
-        else:
-            gauss_legendre(q, x, w)
-        sp, wq, m0, cw, val, _ = table
-        far_table(pj, fj, s_grid, cells, x[:q], w[:q], sp[lev], wq[lev], m0[lev],
-                  cw[lev], val[lev])  # fmt: skip
-    return table
-
-
-def _quadrature_kernel(at_target, node_value, node_jacobian, scatter, far_tol):
-    """Pair kernel with the remainder of the nonlocal forms: graded panels near
-    each target, the far panels of :mod:`~bundling_pde.model.nonlocal_panels` from
-    one table per call."""
-
-    @register_jitable(inline="always")
-    def at_node(k, s, sp, wq, m0, cw, q, d0, pi, fj, coef, a2, rate, jgi, jgj, jw):
-        node, ir0 = _node_geometry(pi, fj, k, s, sp, q, coef[0], a2)
-        target = (d0[0], d0[1], d0[2], d0[3], ir0, ir0 * ir0 * ir0)
-        vx, vy = node_value(k, wq, m0, cw, node, target, coef, jw)
-        rate[0, k] += vx
-        rate[1, k] += vy
-        j = node_jacobian(k, wq, m0, cw, node, target, coef, jw)
-        scatter(k, m0, cw, j, jgi, jgj)
+def _panel_loops(at_node):
+    """The node loops of a target over its graded panels and over the far zone,
+    each node handed to `at_node`."""
 
     @register_jitable
     def on_panels(k, s, npan, lo, hi, xg, wg, cw, d0, pi, pj, fj, coef, a2, out):
@@ -575,6 +534,26 @@ def _quadrature_kernel(at_target, node_value, node_jacobian, scatter, far_tol):
             npan += 1
         return npan
 
+    return on_panels, far_zone
+
+
+def _quadrature_kernel(at_target, node_value, node_jacobian, scatter, far_tol):
+    """Pair kernel with the remainder of the nonlocal forms: graded panels near
+    each target, the far panels of :mod:`~bundling_pde.model.nonlocal_panels` from
+    one table per call."""
+
+    @register_jitable(inline="always")
+    def at_node(k, s, sp, wq, m0, cw, q, d0, pi, fj, coef, a2, rate, jgi, jgj, jw):
+        node, ir0 = _node_geometry(pi, fj, k, s, sp, q, coef[0], a2)
+        target = (d0[0], d0[1], d0[2], d0[3], ir0, ir0 * ir0 * ir0)
+        vx, vy = node_value(k, wq, m0, cw, node, target, coef, jw)
+        rate[0, k] += vx
+        rate[1, k] += vy
+        j = node_jacobian(k, wq, m0, cw, node, target, coef, jw)
+        scatter(k, m0, cw, j, jgi, jgj)
+
+    on_panels, far_zone = _panel_loops(at_node)
+
     # not cache=True: numba's disk cache keys a closure by its code and the pickled
     # cells, and the composed parts pickle alike, so one combination's machine code
     # would be loaded for another (e.g. the rotlet left out after a Bu = 0 kernel)
@@ -590,7 +569,7 @@ def _quadrature_kernel(at_target, node_value, node_jacobian, scatter, far_tol):
         hi = np.empty_like(lo)
         cells = far_cells(max_len, n)
         orders = far_orders(far_tol, xg.shape[0], n // max(cells, 1) + 1)
-        table = _far_tables(pj, fj, s_grid, cells, xg, wg, orders)
+        table = far_tables(pj, fj, s_grid, cells, xg, wg, orders)
         for k in range(n):
             s = s_grid[k]
             d0x = pi[0, k] - pj[0, k]

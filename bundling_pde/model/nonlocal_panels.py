@@ -37,6 +37,7 @@ near zone's edge instead of crossing it.)
    graded_panels_within
    lagrange6
    far_table
+   far_tables
    far_orders
    gauss_legendre
 """
@@ -201,3 +202,32 @@ def far_orders(tol, order, count):  # pragma: no cover - compiled
         q = int(math.ceil(math.log(1.0 / tol) / (2.0 * log_rho)))
         out[j] = min(max(q, low), order)
     return out
+
+
+@nb.njit(cache=True)
+def far_tables(pj, fj, s_grid, cells, xg, wg, orders):  # pragma: no cover
+    """:func:`far_table` for each order in
+    `orders` (level ``len(xg) - q`` holds the q-point rule; ``len(xg)`` points are
+    `xg`, `wg`), and `s_grid`."""
+    nq = xg.shape[0]
+    rows, levels = max(s_grid.shape[0] - cells, 1), nq - orders.min() + 1
+    table = (
+        np.zeros((levels, rows, nq)), np.zeros((levels, rows, nq)),
+        np.zeros((levels, rows, nq), np.int64), np.zeros((levels, rows, nq, 6)),
+        np.zeros((levels, rows, nq, 4)), s_grid,
+    )  # fmt: skip
+    if not cells:
+        return table
+    x, w = np.empty(nq), np.empty(nq)
+    for lev in range(levels):
+        q = nq - lev
+        if not np.any(orders == q):
+            continue
+        if lev == 0:
+            x[:], w[:] = xg, wg
+        else:
+            gauss_legendre(q, x, w)
+        sp, wq, m0, cw, val, _ = table
+        far_table(pj, fj, s_grid, cells, x[:q], w[:q], sp[lev], wq[lev], m0[lev],
+                  cw[lev], val[lev])  # fmt: skip
+    return table
