@@ -42,6 +42,7 @@ import numpy as np
 from scipy import sparse
 
 from .nonlocal_model import NonlocalPDE
+from .nonlocal_panels import FAR_TOLERANCE
 from .operators import clamped_free_operators
 from .ring import RingPDE, RingSymmetry, repulsion_ring_sum
 from .scene import Scene
@@ -62,6 +63,7 @@ class NonlocalRingPDE(RingSymmetry, NonlocalPDE):
             :class:`~bundling_pde.model.nonlocal_model.NonlocalPDE`)
         order (int): Gauss-Legendre nodes per panel
         max_panel (float): largest panel length in grid spacings
+        far_tol (float): error bound that sets the nodes of the far panels
     """
 
     def __init__(
@@ -72,9 +74,10 @@ class NonlocalRingPDE(RingSymmetry, NonlocalPDE):
         stokeslet: str | None = None,
         order: int = 8,
         max_panel: float = 4.0,
+        far_tol: float = FAR_TOLERANCE,
     ):
         kw = dict(rotlet=rotlet, stokeslet=stokeslet, order=order, max_panel=max_panel)
-        super().__init__(scene, **kw)
+        super().__init__(scene, far_tol=far_tol, **kw)
         num = scene.num_filaments  # a ring: make_pde decided (Scene.ring_symmetry)
         self._set_ring(num)
         self._rep_amp *= repulsion_ring_sum(num, self._rep_q)  # summed over the ring
