@@ -206,6 +206,7 @@ class BundlingFamily:
             derivative_p=lambda u, p: self.derivative_p(u),
             weight=1.0 / self.size,
             target=self.tolerance,
+            exact_jacobian=self.eq1.exact_jacobian,
         )
 
 

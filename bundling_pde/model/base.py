@@ -114,6 +114,10 @@ class FilamentPDE(PDEBase):
     check_guards: bool = True
     """bool: check finiteness, contact and crossing after every step"""
 
+    exact_jacobian: bool = True
+    """bool: whether :meth:`jacobian` is the exact derivative of the rate (False: an
+    approximation, whose continuation tangents are refined by differences of the rate)"""
+
     def __init_subclass__(cls, **kwargs):
         super().__init_subclass__(**kwargs)
         if "bundling_numbers" in cls.__dict__:

@@ -212,6 +212,10 @@ class NonlocalPDE(BundlingPDE):
         max_panel (float): largest panel length in grid spacings
     """
 
+    exact_jacobian = False
+    """The quadrature nodes move with :math:`a = \\epsilon_h d` and that motion is not
+    differentiated: near contact the Jacobian misses the soft mode of a fold."""
+
     def __init__(
         self,
         scene: Scene,

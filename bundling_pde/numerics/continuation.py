@@ -22,6 +22,11 @@ side :math:`(0, 1)`, which keeps its orientation. A fold (saddle-node) is where
 :math:`t_p` as a function of the arclength :math:`\sigma \in (0, \Delta s)` of the
 step, each evaluation being one corrected point.
 
+For a problem whose Jacobian is only approximate (``exact_jacobian=False``, e.g.
+the nonlocal model near contact) the tangent is refined by central differences of
+:math:`F` along it; with the approximate one the sign of :math:`t_p`, and so the
+fold, can be wrong where the curve turns.
+
 Step control: a step is accepted when the corrector converges, the tangent turns by
 less than ``max_turn`` and the corrected point lies within ``max_turn`` times the step
 of the prediction; otherwise the step is halved. After an accepted step it grows by
@@ -49,7 +54,7 @@ from typing import Any
 
 import numpy as np
 from scipy import sparse
-from scipy.sparse.linalg import spsolve
+from scipy.sparse.linalg import splu, spsolve
 
 from .newton import SteadyStateNotFound, newton_solve
 from .validate import positive
@@ -70,6 +75,11 @@ class ContinuationProblem:
         target: residual :math:`\\max|F|` accepted at `u` for a tolerance `tol`,
             ``target(u, tol)``; `None` accepts `tol` itself (give one that raises
             `tol` to the round-off floor of a stiff `F`)
+        exact_jacobian (bool): False if `jacobian` only approximates
+            :math:`F_{\\mathbf u}`: the tangents are then refined by differences of
+            the residual (:func:`tangent`), which the predictor, the fold detection
+            and the fold refinement need (the corrector converges with the
+            approximation)
     """
 
     residual: Callable[[np.ndarray, float], np.ndarray]
@@ -77,6 +87,7 @@ class ContinuationProblem:
     derivative_p: Callable[[np.ndarray, float], np.ndarray]
     weight: float = 1.0
     target: Callable[[np.ndarray, float], float] | None = None
+    exact_jacobian: bool = True
 
     def dot(self, a: np.ndarray, b: np.ndarray) -> float:
         """Weighted inner product :math:`w\\, a_u \\cdot b_u + a_p b_p`."""
@@ -112,10 +123,52 @@ def tangent(
     """
     rhs = np.zeros(len(z))
     rhs[-1] = 1.0
-    t = spsolve(problem.bordered(z, t_prev), rhs)
+    mat = problem.bordered(z, t_prev)
+    if problem.exact_jacobian:
+        t = spsolve(mat, rhs)
+    else:
+        t = _refined_tangent(problem, z, t_prev, splu(mat), rhs)
     if not np.all(np.isfinite(t)):
         raise SteadyStateNotFound("singular bordered matrix: no tangent")
     return t / problem.norm(t)
+
+
+TANGENT_STEP = 1e-5
+"""float: difference step of the refined tangent, relative to max(1, max|z|)"""
+
+
+def _refined_tangent(problem, z, t_prev, lu, rhs, *, max_iter=12, rtol=1e-6):
+    r"""The tangent for an approximate Jacobian: iterative refinement
+
+    .. math::
+        \mathbf t \leftarrow \mathbf t - B^{-1} (A \mathbf t - \mathbf e), \qquad
+        A \mathbf t = \begin{bmatrix} [F(\mathbf z + h \mathbf t)
+        - F(\mathbf z - h \mathbf t)] / 2h \\ \mathbf t_\mathrm{prev}^\top W
+        \mathbf t \end{bmatrix},
+
+    with `lu` the factorised approximate bordered matrix B, until the update is
+    below `rtol` (weighted norm) or `max_iter` iterations; each costs two residuals.
+    """
+    w = np.r_[problem.weight * t_prev[:-1], t_prev[-1]]
+    h = TANGENT_STEP * max(1.0, float(np.abs(z).max()))
+
+    def apply(v):
+        scale = problem.norm(v)
+        zp, zm = z + (h / scale) * v, z - (h / scale) * v
+        diff = problem.residual(zp[:-1], float(zp[-1])) - problem.residual(
+            zm[:-1], float(zm[-1])
+        )
+        return np.r_[diff * (scale / (2 * h)), np.dot(w, v)]
+
+    t = lu.solve(rhs)
+    for _ in range(max_iter):
+        if not np.all(np.isfinite(t)):
+            break
+        delta = lu.solve(apply(t) - rhs)
+        t = t - delta
+        if problem.norm(delta) < rtol * problem.norm(t):
+            break
+    return t
 
 
 def correct(

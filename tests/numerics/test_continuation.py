@@ -134,3 +134,37 @@ def test_newton_accept_rule_stops_early():
     )
     assert res < 1e-3 and res > 1e-15  # stopped by the rule, before the target
     assert iterations == len(seen) and y[0] == pytest.approx(math.sqrt(2), rel=1e-3)
+
+
+def _parabola_with_jacobian_error(exact: bool) -> ContinuationProblem:
+    """f = u^2 - p with the Jacobian 2u + 0.02: singular at u = -0.01, p = 1e-4,
+    not at the fold (0, 0); `exact` is what the problem claims."""
+    return ContinuationProblem(
+        residual=lambda u, p: u**2 - p,
+        jacobian=lambda u, p: np.diag(2 * u + 0.02),
+        derivative_p=lambda u, p: -np.ones(1),
+        exact_jacobian=exact,
+    )
+
+
+def test_approximate_jacobian_tangents_refined_by_differences_find_the_true_fold():
+    # with the approximate Jacobian taken as exact, t_p vanishes where it is
+    # singular and the fold lands at (-0.01, 1e-4); refined, at the true fold (0, 0)
+    wrong, right = (
+        continue_curve(
+            _parabola_with_jacobian_error(exact),
+            [1.2],
+            1.0,
+            (-1.0, 1.0),
+            direction=-1,
+        )
+        for exact in (True, False)
+    )
+    assert len(wrong.folds) == 1
+    assert wrong.folds[0][1] == pytest.approx([-0.01, 1e-4], abs=1e-6)
+    assert len(right.folds) == 1 and np.abs(right.folds[0][1]).max() < 1e-8
+    assert right.stop_reason == "reached p = 1"
+    # the refined tangent is the curve's, (1, 2u) / norm, here at u = 0.5
+    z = np.array([0.5, 0.25])
+    t = tangent(_parabola_with_jacobian_error(False), z, np.array([1.0, 1.0]))
+    assert t == pytest.approx(np.array([1.0, 1.0]) / math.sqrt(2), abs=1e-6)
