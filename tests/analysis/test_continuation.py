@@ -100,3 +100,23 @@ def test_bad_input():
         continue_branch(Scene.two_filaments(1.0), bu_start=1.0, bu_max=0.5)
     with pytest.raises(ValueError, match="filament"):
         BundlingFamily(Scene.two_filaments(1.0), filament=3)
+
+
+@pytest.mark.slow
+def test_nonlocal_pair_crossing_fold_by_continuation_lies_above_the_local_one():
+    """The reduced nonlocal pair continued through its crossing fold at n = 16: the
+    fold is the nonlocal one (2.867 at n = 16; 2.901 extrapolated, docs/nonlocal.md),
+    0.77 above the local fold (2.102 at n = 16), with the tangents refined because
+    the nonlocal Jacobian is approximate."""
+    folds = {}
+    for model in ("local", "nonlocal"):
+        scene = Scene.two_filaments(1.0, hydrodynamics_model=model)
+        branch = continue_branch(
+            scene, bu_start=1.0, bu_max=4.0, grid_points=16, max_folds=1
+        )
+        assert branch.family.reduced
+        assert branch.family.problem.exact_jacobian == (model == "local")
+        folds[model] = branch.folds[0].bu
+    assert folds["local"] == pytest.approx(2.1017, abs=1e-3)
+    assert folds["nonlocal"] == pytest.approx(2.8670, abs=1e-3)
+    assert folds["nonlocal"] - folds["local"] == pytest.approx(0.765, abs=0.01)
