@@ -18,7 +18,10 @@ family is continued by the generic pseudo-arclength method of
 corrector, step control, fold detection and refinement), with the :math:`M` grid
 unknowns weighted by :math:`1/M` (their mean square), so that steps are measured in
 units of Bu. At a refined fold one eigenvalue of :math:`J` is zero (the tests check
-it).
+it) when the model's Jacobian is exact; the nonlocal model's is approximate
+(:attr:`~bundling_pde.model.base.FilamentPDE.exact_jacobian` False), so its tangents
+are refined by differences of the residual and its fold eigenvalues and stability
+flags near contact are only indicative.
 
 Stability: the leading eigenvalues (largest real part) of :math:`J` at every point,
 dense :func:`numpy.linalg.eigvals` up to :data:`DENSE_EIGEN_LIMIT` unknowns,
