@@ -203,8 +203,12 @@ def test_scene_option_selects_the_model(tmp_path):
     assert Scene.from_dict(scene.to_dict()).hydrodynamics_model == "nonlocal"
     with pytest.raises(ValueError, match="hydrodynamics.model"):
         Scene.two_filaments(2.0, hydrodynamics_model="exact")
+    # the symmetric pair reduces (NonlocalRingPDE); a pair off the ring cannot
+    assert make_pde(scene, reduce=True).reduced
+    assert not make_pde(scene, reduce=False).reduced
+    off_ring = Scene([[0.0, -0.5], [0.0, 0.7]], 2.0, hydrodynamics_model="nonlocal")
     with pytest.raises(ValueError, match="reduce"):
-        make_pde(scene, reduce=True)
+        make_pde(off_ring, reduce=True)
     with pytest.raises(ValueError, match="rotlet"):
         NonlocalPDE(scene, rotlet="exact")
 
