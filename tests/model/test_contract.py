@@ -1,7 +1,8 @@
 """The contract every PDE class keeps with the numerics, run over every class and solver.
 
 The classes are those :func:`~bundling_pde.model.factory.make_pde` builds for the
-symmetric pair: the local full model, the reduced ring model and the nonlocal model.
+symmetric pair: the local full model, the reduced ring model and the nonlocal model,
+full and reduced.
 Each must give a Jacobian equal to finite differences of its rate, stop a non-finite
 or crossing state with the guard message, survive a py-pde FileStorage round trip, and
 reach, with every solver, the steady state Newton's method finds.
@@ -20,6 +21,7 @@ from bundling_pde.model.base import FilamentPDE
 from bundling_pde.model.factory import make_pde
 from bundling_pde.model.full import BundlingPDE
 from bundling_pde.model.nonlocal_model import NonlocalPDE
+from bundling_pde.model.nonlocal_ring import NonlocalRingPDE
 from bundling_pde.model.protocols import RotationProtocol
 from bundling_pde.model.ring import RingPDE
 from bundling_pde.model.scene import Scene
@@ -30,11 +32,24 @@ MODELS = {
     "full": lambda bu: make_pde(Scene.two_filaments(bu), reduce=False),
     "ring": lambda bu: make_pde(Scene.two_filaments(bu)),
     "nonlocal": lambda bu: make_pde(
+        Scene.two_filaments(bu, hydrodynamics_model="nonlocal"), reduce=False
+    ),
+    "nonlocal_ring": lambda bu: make_pde(
         Scene.two_filaments(bu, hydrodynamics_model="nonlocal")
     ),
 }
-CLASSES = {"full": BundlingPDE, "ring": RingPDE, "nonlocal": NonlocalPDE}
-STEADY_POINTS = {"full": 32, "ring": 32, "nonlocal": 16}  # its dense Jacobian costs
+CLASSES = {
+    "full": BundlingPDE,
+    "ring": RingPDE,
+    "nonlocal": NonlocalPDE,
+    "nonlocal_ring": NonlocalRingPDE,
+}
+STEADY_POINTS = {  # the nonlocal dense Jacobians cost
+    "full": 32,
+    "ring": 32,
+    "nonlocal": 16,
+    "nonlocal_ring": 16,
+}
 
 
 def subclasses(cls) -> set[type]:
@@ -96,7 +111,7 @@ def test_bundling_numbers_set_in_place_equal_a_pde_built_at_them(kind, rng):
     dense = [m.toarray() if hasattr(m, "toarray") else np.asarray(m)
              for m in (eq.jacobian(state.data), other.jacobian(state.data))]  # fmt: skip
     np.testing.assert_allclose(dense[0], dense[1], rtol=0, atol=1e-12)
-    if kind != "nonlocal":  # the compiled kernels read the same table
+    if not kind.startswith("nonlocal"):  # compiled kernels read the same table
         fast = eq.make_evolution_rate(state, "numba")
         np.testing.assert_allclose(
             fast(state.data, 0.0), other.rate_array(state.data), rtol=1e-12, atol=1e-9
