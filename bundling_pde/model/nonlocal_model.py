@@ -225,6 +225,10 @@ class NonlocalPDE(BundlingPDE):
             0 keeps `order` nodes on every panel
     """
 
+    exact_jacobian = False
+    """The quadrature nodes move with :math:`a = \\epsilon_h d` and that motion is not
+    differentiated: near contact the Jacobian misses the soft mode of a fold."""
+
     def __init__(
         self,
         scene: Scene,

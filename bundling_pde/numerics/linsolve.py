@@ -37,13 +37,14 @@ A sparse `J` has its sparsity pattern fixed by the grid and the scene, so
    as_sparse
    as_dense
    solve_linear
+   factorize
 """
 
 from __future__ import annotations
 
 import numpy as np
 from scipy import sparse
-from scipy.linalg import lapack
+from scipy.linalg import lapack, lu_factor, lu_solve
 from scipy.sparse.csgraph import reverse_cuthill_mckee
 from scipy.sparse.linalg import splu, spsolve
 
@@ -102,6 +103,15 @@ def solve_linear(mat, b: np.ndarray) -> np.ndarray:
     if info != 0:
         return np.full_like(b, np.nan)
     return x
+
+
+def factorize(mat):
+    """``solve(b)`` for :math:`A x = b` with `mat` (sparse or dense) factorised once
+    (SuperLU or LAPACK's ``dgetrf``), for several right-hand sides."""
+    if sparse.issparse(mat):
+        return splu(sparse.csc_matrix(mat)).solve
+    lu_piv = lu_factor(np.asarray(mat, dtype=float), check_finite=False)
+    return lambda b: lu_solve(lu_piv, b, check_finite=False)
 
 
 def _dense_lu(jac: np.ndarray, c: float):
