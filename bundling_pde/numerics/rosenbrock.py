@@ -154,6 +154,9 @@ f(y_n + U_1) - 2 U_1`, :math:`y_{n+1} = y_n + \tfrac32 U_1 + \tfrac12 U_2`, with
 SCHEMES = {"ros2": ROS2, "ros34pw2": ROS34PW2}
 """dict: available schemes"""
 
+ENGINES = ("auto", "compiled", "python")
+"""tuple: the choices of ``RosenbrockSolver(engine=...)``"""
+
 REFACTOR_RATIO = 1.2
 """float: a step more than this factor away from the factorised one is refactorised"""
 
@@ -202,6 +205,7 @@ class RosenbrockSolver(SolverBase):
         linear_solver: str = "auto",
         jacobian_reuse: int = 10,
         compiled_rate: bool = True,
+        engine: str = "auto",
         step_monitor: Callable[[float, float], str | None] | None = None,
     ):
         r"""
@@ -222,6 +226,10 @@ class RosenbrockSolver(SolverBase):
                 Jacobian and LU at every step, the classical Rosenbrock method)
             compiled_rate (bool): on the numpy backend, use the PDE's compiled rate
                 kernel when it offers one
+            engine (str): ``"compiled"``: the whole step loop in numba with the
+                PDE's rate kernel (:mod:`bundling_pde.numerics.compiled_rosenbrock`,
+                the local models on the numpy backend); ``"python"``: the loop of
+                this module; ``"auto"`` (default): compiled where it can run
             step_monitor (callable): ``step_monitor(t, dt)``, called after every
                 step attempt; when it returns a reason (not `None`) the run ends
                 at that step with :class:`~bundling_pde.numerics.interrupt.RunStopped`
@@ -255,6 +263,9 @@ class RosenbrockSolver(SolverBase):
         self.linear_solver = linear_solver
         self.jacobian_reuse = jacobian_reuse
         self.compiled_rate = compiled_rate
+        if engine not in ENGINES:
+            raise ValueError(f"engine must be one of {ENGINES}, got {engine!r}")
+        self.engine = engine
         if step_monitor is not None and not callable(step_monitor):
             raise TypeError("step_monitor must be callable(t, dt) or None")
         self.step_monitor = step_monitor
@@ -274,10 +285,17 @@ class RosenbrockSolver(SolverBase):
             stochastic=False,
             dt_statistics=OnlineStatistics(),
         )
-        integration = _Integration(
-            self, state, self._make_rate(state), self._make_post_step_hook(state), dt
-        )
-        return integration.advance
+        hook = self._make_post_step_hook(state)
+        if self.engine != "python":
+            from .compiled_rosenbrock import compiled_integration
+
+            integration, why = compiled_integration(self, state, hook, dt)
+            if integration is not None:
+                return integration.advance
+            if self.engine == "compiled":
+                raise ValueError(f"engine='compiled' cannot run here: {why}")
+        self.info["engine"] = "python"
+        return _Integration(self, state, self._make_rate(state), hook, dt).advance
 
     def _make_rate(self, state):
         """The right-hand side on raw arrays of the state's shape."""

@@ -1,0 +1,483 @@
+r"""The compiled engine of the Rosenbrock-W solver for the local filament PDEs.
+
+:class:`~bundling_pde.numerics.rosenbrock.RosenbrockSolver` with ``engine="compiled"``
+(the choice of ``engine="auto"`` for a PDE with a compiled rate kernel, see
+:func:`compiled_integration`) runs its steps in one numba loop, :func:`make_loop`:
+the stages of the W-method with the PDE's own rate kernel
+(:meth:`~bundling_pde.model.base.FilamentPDE._rate_kernel`), the error norm, the
+step-size control and the rule of Jacobian reuse of
+:class:`~bundling_pde.numerics.rosenbrock._Integration`, the same arithmetic in the
+same order. The loop returns to Python
+
+* when the Jacobian is due (it is evaluated by ``pde.jacobian`` at the step's start,
+  as in the Python engine, then kept for up to ``jacobian_reuse`` steps);
+* after at most :data:`CHUNK` step attempts, so that the step monitor (signals, the
+  wall-time and step budgets, progress) sees every attempt, replayed in order; a
+  budget of steps shortens the chunk so that a run stops at exactly that step;
+* when a step is flagged by the compiled guard check :func:`guard_flag` (a pair
+  closer than the contact distance, or a separation that reversed), whereupon the
+  PDE's post-step hook (:mod:`bundling_pde.model.guards`) decides with its own
+  message; on step-size collapse (:class:`~bundling_pde.numerics.rosenbrock.
+  SolverInstability` with the message of ``describe_instability``), and at the
+  tracker time.
+
+The shifted matrix :math:`I - \gamma\tau W` is stored and factorised as a band
+matrix with partial pivoting (:func:`band_factor`, LAPACK's ``dgbtf2``) with the
+unknowns ordered point by point (all 2N components of one arclength together): the
+fourth difference couples points at most three apart and the pair terms couple the
+components of one point, so the half-bandwidths are below :math:`4 \cdot 2N`.
+
+The loop is compiled once per rate kernel (one per combination of pair terms) and
+cached on disk by numba, so a scene pays no compilation after the first run of its
+model.
+
+.. autosummary::
+   :nosignatures:
+
+   compiled_integration
+   CompiledIntegration
+   make_loop
+   band_factor
+   band_solve
+"""
+
+from __future__ import annotations
+
+import math
+from functools import cache
+
+import numba as nb
+import numpy as np
+from scipy import sparse
+
+from ..model.base import protocol_value
+from ..model.guards import contact_distance, separations
+from .interrupt import RunStopped
+from .rosenbrock import HOLD_GROWTH, PROBATION, REFACTOR_RATIO, SolverInstability
+
+CHUNK = 32
+"""int: most step attempts of one call of the compiled loop"""
+
+DONE, JACOBIAN, CHUNK_END, GUARD, COLLAPSE, NON_FINITE, SINGULAR = range(7)
+"""int: why the compiled loop returned"""
+
+# slots of the loop's float state `fs` and integer state `js`
+T, TAU, TAU_LU, T_PREV, TAU_TRIED = range(5)
+JAC_AGE, REUSE, PROBATION_LEFT, STEPS, REJECTED, LU_COUNT, RECORDS, NEW_JAC = range(8)
+
+
+@nb.njit(cache=True)
+def band_factor(lu, piv, kl, ku):  # pragma: no cover - compiled
+    """LU with partial pivoting of a band matrix, in place (LAPACK's ``dgbtf2``).
+
+    Element (i, j) of the matrix is ``lu[j, kl + ku + i - j]`` (column-major band
+    storage with `kl` extra superdiagonals for the fill-in). Returns 0, or ``j + 1``
+    if the pivot of column j is zero."""
+    m = lu.shape[0]
+    kv = kl + ku
+    ju = 0
+    for j in range(m):
+        km = min(kl, m - 1 - j)
+        jp, big = 0, abs(lu[j, kv])
+        for k in range(1, km + 1):
+            if abs(lu[j, kv + k]) > big:
+                jp, big = k, abs(lu[j, kv + k])
+        piv[j] = j + jp
+        if big == 0.0:
+            return j + 1
+        ju = max(ju, min(j + ku + jp, m - 1))
+        if jp:
+            for c in range(j, ju + 1):
+                a, b = kv + j - c, kv + j + jp - c
+                lu[c, a], lu[c, b] = lu[c, b], lu[c, a]
+        inv = 1.0 / lu[j, kv]
+        for k in range(1, km + 1):
+            lu[j, kv + k] *= inv
+        for c in range(j + 1, ju + 1):
+            u = lu[c, kv + j - c]
+            if u != 0.0:
+                off = kv + j - c
+                for k in range(1, km + 1):
+                    lu[c, off + k] -= lu[j, kv + k] * u
+    return 0
+
+
+@nb.njit(cache=True)
+def band_solve(lu, piv, kl, ku, b):  # pragma: no cover - compiled
+    """Solve with the factors of :func:`band_factor`, `b` overwritten by x."""
+    m = lu.shape[0]
+    kv = kl + ku
+    for j in range(m - 1):
+        p = piv[j]
+        if p != j:
+            b[p], b[j] = b[j], b[p]
+        bj = b[j]
+        if bj != 0.0:
+            for k in range(1, min(kl, m - 1 - j) + 1):
+                b[j + k] -= lu[j, kv + k] * bj
+    for c in range(m - 1, -1, -1):
+        b[c] /= lu[c, kv]
+        bc = b[c]
+        if bc != 0.0:
+            for i in range(max(0, c - kv), c):
+                b[i] -= lu[c, kv + i - c] * bc
+
+
+@nb.njit(cache=True)
+def shifted_band(lu, jac_data, slots, diag_slots, c):  # pragma: no cover - compiled
+    r""":math:`I - c J` into the band storage `lu` from the Jacobian's values."""
+    flat = lu.reshape(-1)
+    flat[:] = 0.0
+    for k in range(len(slots)):
+        flat[slots[k]] -= c * jac_data[k]
+    for k in range(len(diag_slots)):
+        flat[diag_slots[k]] += 1.0
+
+
+@nb.njit(cache=True)
+def guard_flag(y_old, y_new, sep_map, contact2):  # pragma: no cover - compiled
+    r"""Whether a step may have gone through the guard rails: some separation
+    :math:`\Delta_p(s) = \sum_r C_{p c r} y_r(s)` (`sep_map` C, shape (P, 2, rows))
+    is shorter than the contact distance (`contact2` its square) or reversed
+    (:math:`\Delta_\text{old} \cdot \Delta_\text{new} < 0`)."""
+    pairs, _, rows = sep_map.shape
+    n = y_new.shape[0] // rows
+    for p in range(pairs):
+        for i in range(n):
+            ox = oy = nx = ny = 0.0
+            for r in range(rows):
+                ox += sep_map[p, 0, r] * y_old[r * n + i]
+                oy += sep_map[p, 1, r] * y_old[r * n + i]
+                nx += sep_map[p, 0, r] * y_new[r * n + i]
+                ny += sep_map[p, 1, r] * y_new[r * n + i]
+            if nx * nx + ny * ny < contact2 or ox * nx + oy * ny < 0.0:
+                return True
+    return False
+
+
+@cache
+def make_loop(kernel):
+    """The compiled step loop of the rate kernel `kernel` (one per kernel, cached).
+
+    ``loop(y, y_prev, fs, js, opts, flags, tab, lin, rate_args, record, t_end,
+    max_attempts)`` advances `y` (flat, in place) from ``fs[T]`` towards `t_end`
+    and returns why it stopped (:data:`DONE`, ...). `tab` is the tableau (gamma, a,
+    s, c, m, e); `lin` the Jacobian's values with their band slots and the band LU;
+    `rate_args` the rows and points of the state, the protocol table and the
+    kernel's own arguments; `record` receives (t, next step, accepted step) of every
+    attempt."""
+
+    @nb.njit(cache=True)
+    def rate(y, out, t, rate_args):  # pragma: no cover - compiled
+        rows, n, times, values, args = rate_args
+        bu = protocol_value(times, values, t)
+        kernel(y.reshape((rows, n)), out.reshape((rows, n)), bu, *args)
+
+    @nb.njit(cache=True)
+    def loop(
+        y, y_prev, fs, js, opts, flags, tab, lin, rate_args, record, t_end, max_attempts
+    ):  # pragma: no cover - compiled
+        gamma, a, s, c, m, e = tab
+        jac_data, slots, diag_slots, perm, lu, piv, kl, ku, sep_map, contact2 = lin
+        rtol, atol, dt_min, dt_max, exponent = opts
+        adaptive, guard, reuse_default = flags
+        size, stages = y.shape[0], m.shape[0]
+        u = np.zeros((stages, size))
+        work = np.empty((4, size))
+        arg, f, y_new, b = work[0], work[1], work[2], work[3]
+        attempts = 0
+        while attempts < max_attempts:
+            t = fs[T]
+            if not t < t_end - 1e-12 * max(1.0, abs(t_end)):
+                return DONE
+            if js[JAC_AGE] >= js[REUSE]:
+                return JACOBIAN
+            tau = min(fs[TAU], t_end - t)
+            fs[TAU_TRIED] = tau
+            tau_lu = fs[TAU_LU]
+            ratio = tau / tau_lu if tau_lu > 0 else math.inf
+            if js[NEW_JAC] or not 1 / REFACTOR_RATIO <= ratio <= REFACTOR_RATIO:
+                shifted_band(lu, jac_data, slots, diag_slots, gamma * tau)
+                if band_factor(lu, piv, kl, ku):
+                    return SINGULAR
+                fs[TAU_LU] = tau
+                js[NEW_JAC] = 0
+                js[LU_COUNT] += 1
+            for i in range(stages):
+                arg[:] = y
+                for j in range(i):
+                    arg += a[i, j] * u[j]
+                rate(arg, f, t + c[i] * tau, rate_args)
+                for k in range(size):
+                    b[perm[k]] = tau * f[k]
+                for j in range(i):
+                    for k in range(size):
+                        b[perm[k]] += s[i, j] * u[j, k]
+                band_solve(lu, piv, kl, ku, b)
+                for k in range(size):
+                    u[i, k] = b[perm[k]]
+            acc, finite = 0.0, True
+            for k in range(size):
+                yk = y[k]
+                for i in range(stages):
+                    yk += m[i] * u[i, k]
+                y_new[k] = yk
+                finite = finite and math.isfinite(yk)
+                ek = 0.0
+                for i in range(stages):
+                    ek += e[i] * u[i, k]
+                ek /= atol + rtol * max(abs(y[k]), abs(yk))
+                acc += ek * ek
+            err = math.sqrt(acc / size)
+            if not (finite and math.isfinite(err)):
+                if not adaptive:
+                    fs[TAU] = tau
+                    return NON_FINITE
+                err = math.inf
+            elif not adaptive:
+                err = min(err, 1.0)
+            attempts += 1
+            accepted = err <= 1
+            if accepted:
+                fs[T_PREV] = t
+                fs[T] = t + tau
+                y_prev[:] = y
+                y[:] = y_new
+                _accept(fs, js, tau, err, exponent, adaptive, dt_max, reuse_default)
+            else:
+                _reject(fs, js, tau, err, exponent)
+                if fs[TAU] < dt_min:
+                    return COLLAPSE
+            k = js[RECORDS]
+            record[k, 0], record[k, 1] = fs[T], fs[TAU]
+            record[k, 2] = tau if accepted else 0.0
+            js[RECORDS] = k + 1
+            if accepted and guard and guard_flag(y_prev, y, sep_map, contact2):
+                return GUARD
+        return CHUNK_END
+
+    return loop
+
+
+@nb.njit(cache=True)
+def _accept(
+    fs, js, tau, err, exponent, adaptive, dt_max, reuse_default
+):  # pragma: no cover
+    """:meth:`~bundling_pde.numerics.rosenbrock._Integration.accept`."""
+    js[STEPS] += 1
+    js[JAC_AGE] += 1
+    if js[PROBATION_LEFT]:
+        js[PROBATION_LEFT] -= 1
+        if not js[PROBATION_LEFT]:
+            js[REUSE] = reuse_default
+    if not adaptive:
+        return
+    factor = 5.0 if err == 0 else min(5.0, 0.9 * err**exponent)
+    if tau < fs[TAU] and factor >= 1:
+        return
+    factor = max(0.2, factor)
+    if 1 <= factor <= HOLD_GROWTH and tau == fs[TAU_LU]:
+        return
+    fs[TAU] = min(dt_max, tau * factor)
+
+
+@nb.njit(cache=True)
+def _reject(fs, js, tau, err, exponent):  # pragma: no cover - compiled
+    """:meth:`~bundling_pde.numerics.rosenbrock._Integration.reject` (the caller
+    checks ``dt_min``)."""
+    js[REJECTED] += 1
+    factor = max(0.2, 0.9 * err**exponent) if math.isfinite(err) else 0.2
+    fs[TAU] = tau * factor
+    if js[JAC_AGE] > 0:
+        js[JAC_AGE] = js[REUSE]
+        js[REUSE] = 1
+        js[PROBATION_LEFT] = PROBATION
+
+
+def compiled_integration(solver, state, post_step_hook, dt):
+    """The compiled engine of `solver` on `state`, or the reason it cannot run.
+
+    Returns:
+        (:class:`CompiledIntegration` or None, str): the engine, or None and why:
+        it needs the numpy backend, the compiled rate (``compiled_rate=True``), the
+        banded factorisation (not ``linear_solver="splu"``) and a PDE with a
+        compiled rate kernel (the local models)."""
+    pde = solver.pde
+    if solver.backend.name != "numpy" or not solver.compiled_rate:
+        return None, "it needs the numpy backend and compiled_rate=True"
+    if solver.linear_solver == "splu":
+        return None, "it factorises banded matrices, not with linear_solver='splu'"
+    try:
+        kernel = pde._rate_kernel()
+        args = tuple(pde._kernel_args(state.data.shape[-1]))
+        tables = (pde._bu_times, pde._bu_values)
+    except (AttributeError, NotImplementedError, TypeError):
+        return None, f"{type(pde).__name__} has no compiled rate kernel"
+    return CompiledIntegration(
+        solver, state, post_step_hook, dt, kernel, args, tables
+    ), ""
+
+
+class CompiledIntegration:
+    """One integration by the compiled engine: the loop's state kept from one
+    tracker interval to the next, the Jacobian's evaluation, and the monitor and
+    guard rails in Python between calls of the loop (see the module docstring)."""
+
+    def __init__(self, solver, state, post_step_hook, dt, kernel, args, tables):
+        self.solver, self.info = solver, solver.info
+        self.shape = state.data.shape
+        rows, n = self.shape[0], int(np.prod(self.shape[1:]))
+        size = rows * n
+        self.loop = make_loop(kernel)
+        self.rate_args = (rows, n, *tables, args)
+        tab = solver.tableau
+        self.tab = (tab.gamma, tab.a, tab.s, tab.c, tab.m, tab.e)
+        self.opts = (solver.rtol, solver.atol, solver.dt_min, solver.dt_max)
+        self.opts += (-1.0 / tab.order,)
+        self.post_step_hook = post_step_hook
+        guard = self.info.get("post_step_data") is not None
+        self.flags = (bool(solver.adaptive), guard, int(solver.jacobian_reuse))
+        self.sep_map = self._separation_map(rows) if guard else np.zeros((0, 2, rows))
+        scene = getattr(solver.pde, "scene", None)
+        self.contact2 = (
+            (1 + 1e-6) * contact_distance(scene.eps_a, scene.eps_h) ** 2
+            if guard
+            else 0.0
+        )
+        perm = np.arange(size).reshape(rows, n).T.ravel()  # point-major: new -> old
+        self.order = np.empty_like(perm)
+        self.order[perm] = np.arange(size)  # old -> new
+        self.fs = np.array([0.0, float(dt) if dt else 1e-6, math.nan, 0.0, 0.0])
+        self.js = np.zeros(8, dtype=np.int64)
+        self.js[REUSE] = solver.jacobian_reuse
+        self.js[JAC_AGE] = solver.jacobian_reuse  # no Jacobian yet
+        self.y = np.empty(size)
+        self.y_prev = np.empty(size)
+        self.record = np.empty((CHUNK, 3))
+        self._pattern = None
+        self.info["linear_solver"] = "banded (compiled)"
+        self.info["engine"] = "compiled"
+        self.info["rate"] = "compiled"
+
+    def _separation_map(self, rows: int) -> np.ndarray:
+        """C (P, 2, rows): the guards' separations as linear maps of the state rows."""
+        unit = np.eye(rows)[:, :, None]  # row r of state r is 1 (one point)
+        pde = self.solver.pde
+        sep = [separations(pde._guard_positions(unit[r]))[..., 0] for r in range(rows)]
+        return np.ascontiguousarray(np.stack(sep, axis=-1))
+
+    def _jacobian(self, y: np.ndarray, t: float) -> None:
+        """Evaluate the PDE's Jacobian at (t, y); its band slots once per pattern."""
+        jac = sparse.csc_matrix(self.solver.pde.jacobian(y.reshape(self.shape), t))
+        jac.sum_duplicates()
+        pattern = self._pattern
+        if (
+            pattern is None
+            or not np.array_equal(pattern[0], jac.indptr)
+            or not np.array_equal(pattern[1], jac.indices)
+        ):
+            self._analyse(jac)
+        self.jac_data = np.ascontiguousarray(jac.data, dtype=float)
+        self.js[JAC_AGE] = 0
+        self.js[NEW_JAC] = 1
+        self.info["jacobian_evaluations"] += 1
+
+    def _analyse(self, jac: sparse.csc_matrix) -> None:
+        size = jac.shape[0]
+        cols = np.repeat(np.arange(size), np.diff(jac.indptr))
+        prow, pcol = self.order[jac.indices], self.order[cols]
+        kl = int(max(0, (prow - pcol).max(initial=0)))
+        ku = int(max(0, (pcol - prow).max(initial=0)))
+        width = 2 * kl + ku + 1
+        self.slots = pcol * width + kl + ku + prow - pcol
+        self.diag_slots = np.arange(size) * width + kl + ku
+        self.lu = np.zeros((size, width))
+        self.piv = np.zeros(size, dtype=np.int64)
+        self.band = (kl, ku)
+        self._pattern = (jac.indptr.copy(), jac.indices.copy())
+        self.info["bandwidth"] = (kl, ku)
+
+    def _attempts(self, monitor) -> int:
+        """Attempts of the next loop call: a step budget ends it at that step."""
+        left = CHUNK
+        budget = getattr(monitor, "max_steps", None)
+        if budget is not None:
+            left = min(left, max(1, budget - getattr(monitor, "steps", 0)))
+        return left
+
+    def advance(self, field, t_start: float, t_end: float) -> float:
+        """Integrate `field` in place from `t_start` to `t_end`; returns the time."""
+        y, fs, js = self.y, self.fs, self.js
+        y[:] = np.asarray(field.data, dtype=float).ravel()
+        fs[T] = t_start
+        monitor = self.solver.step_monitor
+        try:
+            while True:
+                if js[JAC_AGE] >= js[REUSE]:
+                    self._jacobian(y, fs[T])
+                js[RECORDS] = 0
+                lin = (self.jac_data, self.slots, self.diag_slots, self.order)
+                lin += (self.lu, self.piv, *self.band, self.sep_map, self.contact2)
+                code = self.loop(
+                    y, self.y_prev, fs, js, self.opts, self.flags, self.tab, lin,
+                    self.rate_args, self.record, t_end, self._attempts(monitor),
+                )  # fmt: skip
+                if code == GUARD:
+                    self._check_guards()
+                self._report(monitor)
+                if code == DONE:
+                    break
+                self._raise_for(code)
+        finally:
+            field.data[:] = y.reshape(self.shape)
+        if self.flags[1]:
+            _, self.info["post_step_data"] = self.post_step_hook(
+                y.reshape(self.shape), fs[T], None
+            )
+        self.info["dt"] = fs[TAU]
+        return fs[T]
+
+    def _check_guards(self) -> None:
+        """The PDE's guard rails on the flagged step (from the state before it); the
+        state stays the one before when they raise."""
+        y, y_prev, fs = self.y, self.y_prev, self.fs
+        _, sep = self.post_step_hook(y_prev.reshape(self.shape), fs[T_PREV], None)
+        try:
+            self.post_step_hook(y.reshape(self.shape), fs[T], sep)
+        except Exception:
+            y[:] = y_prev
+            fs[T] = fs[T_PREV]
+            raise
+
+    def _report(self, monitor) -> None:
+        """Counters, step statistics and the monitor for the attempts just made."""
+        info, js, record = self.info, self.js, self.record
+        info["steps"], info["steps_rejected"] = int(js[STEPS]), int(js[REJECTED])
+        info["lu_factorizations"] = int(js[LU_COUNT])
+        stats = info["dt_statistics"]
+        for k in range(js[RECORDS]):
+            if record[k, 2] > 0:
+                stats.add(record[k, 2])
+            if monitor is not None and (reason := monitor(record[k, 0], record[k, 1])):
+                info["t_stopped"] = self.fs[T]
+                info["dt"] = self.fs[TAU]
+                if self.flags[1]:
+                    info["post_step_data"] = separations(
+                        self.solver.pde._guard_positions(self.y.reshape(self.shape))
+                    )
+                raise RunStopped(f"stopped at t={self.fs[T]:.6g} ({reason})")
+
+    def _raise_for(self, code: int) -> None:
+        """The error of a loop that stopped without reaching the end."""
+        fs, solver = self.fs, self.solver
+        if code == COLLAPSE:
+            raise SolverInstability(
+                solver._describe(self.y, fs[T], fs[TAU_TRIED], self.shape)
+            )
+        if code == NON_FINITE:
+            raise SolverInstability(
+                f"fixed step dt={fs[TAU_TRIED]:.3g} gave a non-finite state at "
+                f"t={fs[T]:.6g}; use a smaller dt or adaptive steps"
+            )
+        if code == SINGULAR:
+            raise RuntimeError("banded LU: matrix is singular")
