@@ -37,6 +37,7 @@ from scipy import sparse
 from ..numerics.assembly import PatternAssembler
 from . import interactions as ia
 from .base import FilamentPDE
+from .jacobian_kernels import pair_jacobian_kernel
 from .operators import clamped_free_operators
 from .scene import Scene
 from .terms import REPULSION, ROTLET, STOKESLET, PairTerm, chain, fourth_difference
@@ -161,6 +162,11 @@ class BundlingPDE(FilamentPDE):
 
     def _rate_kernel(self):
         return pair_rate_kernel(self.terms)
+
+    def _jacobian_kernel(self):
+        """The compiled Jacobian in point blocks, arguments of :meth:`_rate_kernel`
+        (see :mod:`bundling_pde.model.jacobian_kernels`)."""
+        return pair_jacobian_kernel(self.terms)
 
     def _kernel_args(self, n: int) -> tuple:
         op = clamped_free_operators(n)

@@ -41,6 +41,7 @@ from scipy import sparse
 
 from ..numerics.assembly import PatternAssembler
 from .base import FilamentPDE
+from .jacobian_kernels import ring_jacobian_kernel
 from .operators import clamped_free_operators
 from .scene import Scene
 from .terms import (
@@ -176,6 +177,11 @@ class RingPDE(FilamentPDE):
 
     def _rate_kernel(self):
         return ring_rate_kernel(self.terms)
+
+    def _jacobian_kernel(self):
+        """The compiled Jacobian in point blocks, arguments of :meth:`_rate_kernel`
+        (see :mod:`bundling_pde.model.jacobian_kernels`)."""
+        return ring_jacobian_kernel(self.terms)
 
     def _kernel_args(self, n: int) -> tuple:
         return (

@@ -58,12 +58,22 @@ from .rosenbrock import HOLD_GROWTH, PROBATION, REFACTOR_RATIO, SolverInstabilit
 CHUNK = 32
 """int: most step attempts of one call of the compiled loop"""
 
-DONE, JACOBIAN, CHUNK_END, GUARD, COLLAPSE, NON_FINITE, SINGULAR = range(7)
+DONE, CHUNK_END, GUARD, COLLAPSE, NON_FINITE, SINGULAR = range(6)
 """int: why the compiled loop returned"""
 
 # slots of the loop's float state `fs` and integer state `js`
 T, TAU, TAU_LU, T_PREV, TAU_TRIED = range(5)
-JAC_AGE, REUSE, PROBATION_LEFT, STEPS, REJECTED, LU_COUNT, RECORDS, NEW_JAC = range(8)
+(
+    JAC_AGE,
+    REUSE,
+    PROBATION_LEFT,
+    STEPS,
+    REJECTED,
+    LU_COUNT,
+    RECORDS,
+    NEW_JAC,
+    JAC_COUNT,
+) = range(9)
 
 
 @nb.njit(cache=True)
@@ -124,14 +134,31 @@ def band_solve(lu, piv, kl, ku, b):  # pragma: no cover - compiled
 
 
 @nb.njit(cache=True)
-def shifted_band(lu, jac_data, slots, diag_slots, c):  # pragma: no cover - compiled
-    r""":math:`I - c J` into the band storage `lu` from the Jacobian's values."""
-    flat = lu.reshape(-1)
-    flat[:] = 0.0
-    for k in range(len(slots)):
-        flat[slots[k]] -= c * jac_data[k]
-    for k in range(len(diag_slots)):
-        flat[diag_slots[k]] += 1.0
+def blocks_to_band(blocks, jband, kl, ku):  # pragma: no cover - compiled
+    """The point blocks (n, 7, R, R) of a Jacobian (see
+    :mod:`bundling_pde.model.jacobian_kernels`) into the band storage of
+    :func:`band_factor` for the point-major order (unknown i R + r)."""
+    n, _, rows, _ = blocks.shape
+    kv = kl + ku
+    jband[:] = 0.0
+    for i in range(n):
+        for k in range(7):
+            j = i + k - 3
+            if 0 <= j < n:
+                for r in range(rows):
+                    for q in range(rows):
+                        d = (i - j) * rows + r - q
+                        if -ku <= d <= kl:
+                            jband[j * rows + q, kv + d] = blocks[i, k, r, q]
+
+
+@nb.njit(cache=True)
+def shifted_band(lu, jband, kv, c):  # pragma: no cover - compiled
+    r""":math:`I - c J` into `lu` from the band of `J` (diagonal in column `kv`)."""
+    for p in range(lu.shape[0]):
+        for d in range(lu.shape[1]):
+            lu[p, d] = -c * jband[p, d]
+        lu[p, kv] += 1.0
 
 
 @nb.njit(cache=True)
@@ -156,15 +183,16 @@ def guard_flag(y_old, y_new, sep_map, contact2):  # pragma: no cover - compiled
 
 
 @cache
-def make_loop(kernel):
-    """The compiled step loop of the rate kernel `kernel` (one per kernel, cached).
+def make_loop(kernel, jacobian_kernel):
+    """The compiled step loop of a rate kernel and its Jacobian kernel (one per
+    pair of kernels, cached).
 
     ``loop(y, y_prev, fs, js, opts, flags, tab, lin, rate_args, record, t_end,
     max_attempts)`` advances `y` (flat, in place) from ``fs[T]`` towards `t_end`
     and returns why it stopped (:data:`DONE`, ...). `tab` is the tableau (gamma, a,
     s, c, m, e); `lin` the Jacobian's values with their band slots and the band LU;
     `rate_args` the rows and points of the state, the protocol table and the
-    kernel's own arguments; `record` receives (t, next step, accepted step) of every
+    kernels' own arguments; `record` receives (t, next step, accepted step) of every
     attempt."""
 
     @nb.njit(cache=True)
@@ -174,11 +202,17 @@ def make_loop(kernel):
         kernel(y.reshape((rows, n)), out.reshape((rows, n)), bu, *args)
 
     @nb.njit(cache=True)
+    def jacobian(y, blocks, t, rate_args):  # pragma: no cover - compiled
+        rows, n, times, values, args = rate_args
+        bu = protocol_value(times, values, t)
+        jacobian_kernel(y.reshape((rows, n)), blocks, bu, *args)
+
+    @nb.njit(cache=True)
     def loop(
         y, y_prev, fs, js, opts, flags, tab, lin, rate_args, record, t_end, max_attempts
     ):  # pragma: no cover - compiled
         gamma, a, s, c, m, e = tab
-        jac_data, slots, diag_slots, perm, lu, piv, kl, ku, sep_map, contact2 = lin
+        blocks, jband, perm, lu, piv, kl, ku, sep_map, contact2 = lin
         rtol, atol, dt_min, dt_max, exponent = opts
         adaptive, guard, reuse_default = flags
         size, stages = y.shape[0], m.shape[0]
@@ -191,13 +225,17 @@ def make_loop(kernel):
             if not t < t_end - 1e-12 * max(1.0, abs(t_end)):
                 return DONE
             if js[JAC_AGE] >= js[REUSE]:
-                return JACOBIAN
+                jacobian(y, blocks, t, rate_args)
+                blocks_to_band(blocks, jband, kl, ku)
+                js[JAC_AGE] = 0
+                js[NEW_JAC] = 1
+                js[JAC_COUNT] += 1
             tau = min(fs[TAU], t_end - t)
             fs[TAU_TRIED] = tau
             tau_lu = fs[TAU_LU]
             ratio = tau / tau_lu if tau_lu > 0 else math.inf
             if js[NEW_JAC] or not 1 / REFACTOR_RATIO <= ratio <= REFACTOR_RATIO:
-                shifted_band(lu, jac_data, slots, diag_slots, gamma * tau)
+                shifted_band(lu, jband, kl + ku, gamma * tau)
                 if band_factor(lu, piv, kl, ku):
                     return SINGULAR
                 fs[TAU_LU] = tau
@@ -308,14 +346,14 @@ def compiled_integration(solver, state, post_step_hook, dt):
     if solver.linear_solver == "splu":
         return None, "it factorises banded matrices, not with linear_solver='splu'"
     try:
-        kernel = pde._rate_kernel()
+        kernels = (pde._rate_kernel(), pde._jacobian_kernel())
         args = tuple(pde._kernel_args(state.data.shape[-1]))
         tables = (pde._bu_times, pde._bu_values)
     except (AttributeError, NotImplementedError, TypeError):
-        return None, f"{type(pde).__name__} has no compiled rate kernel"
-    return CompiledIntegration(
-        solver, state, post_step_hook, dt, kernel, args, tables
-    ), ""
+        return None, f"{type(pde).__name__} has no compiled rate and Jacobian"
+    engine = CompiledIntegration(solver, state, post_step_hook, dt, kernels, args)
+    engine.rate_args = (*engine.rate_args, *tables, args)
+    return engine, ""
 
 
 class CompiledIntegration:
@@ -323,13 +361,13 @@ class CompiledIntegration:
     tracker interval to the next, the Jacobian's evaluation, and the monitor and
     guard rails in Python between calls of the loop (see the module docstring)."""
 
-    def __init__(self, solver, state, post_step_hook, dt, kernel, args, tables):
+    def __init__(self, solver, state, post_step_hook, dt, kernels, args):
         self.solver, self.info = solver, solver.info
         self.shape = state.data.shape
         rows, n = self.shape[0], int(np.prod(self.shape[1:]))
         size = rows * n
-        self.loop = make_loop(kernel)
-        self.rate_args = (rows, n, *tables, args)
+        self.loop = make_loop(*kernels)
+        self.rate_args = (rows, n)  # the caller adds the protocol and `args`
         tab = solver.tableau
         self.tab = (tab.gamma, tab.a, tab.s, tab.c, tab.m, tab.e)
         self.opts = (solver.rtol, solver.atol, solver.dt_min, solver.dt_max)
@@ -348,13 +386,16 @@ class CompiledIntegration:
         self.order = np.empty_like(perm)
         self.order[perm] = np.arange(size)  # old -> new
         self.fs = np.array([0.0, float(dt) if dt else 1e-6, math.nan, 0.0, 0.0])
-        self.js = np.zeros(8, dtype=np.int64)
+        self.js = np.zeros(9, dtype=np.int64)
         self.js[REUSE] = solver.jacobian_reuse
         self.js[JAC_AGE] = solver.jacobian_reuse  # no Jacobian yet
         self.y = np.empty(size)
         self.y_prev = np.empty(size)
         self.record = np.empty((CHUNK, 3))
-        self._pattern = None
+        self._band(sparse.csc_matrix(solver.pde.jacobian(state.data, 0.0)))
+        self.blocks = np.zeros((n, 7, rows, rows))
+        self.lin = (self.blocks, self.jband, self.order, self.lu, self.piv)
+        self.lin += (*self.band, self.sep_map, self.contact2)
         self.info["linear_solver"] = "banded (compiled)"
         self.info["engine"] = "compiled"
         self.info["rate"] = "compiled"
@@ -366,35 +407,16 @@ class CompiledIntegration:
         sep = [separations(pde._guard_positions(unit[r]))[..., 0] for r in range(rows)]
         return np.ascontiguousarray(np.stack(sep, axis=-1))
 
-    def _jacobian(self, y: np.ndarray, t: float) -> None:
-        """Evaluate the PDE's Jacobian at (t, y); its band slots once per pattern."""
-        jac = sparse.csc_matrix(self.solver.pde.jacobian(y.reshape(self.shape), t))
-        jac.sum_duplicates()
-        pattern = self._pattern
-        if (
-            pattern is None
-            or not np.array_equal(pattern[0], jac.indptr)
-            or not np.array_equal(pattern[1], jac.indices)
-        ):
-            self._analyse(jac)
-        self.jac_data = np.ascontiguousarray(jac.data, dtype=float)
-        self.js[JAC_AGE] = 0
-        self.js[NEW_JAC] = 1
-        self.info["jacobian_evaluations"] += 1
-
-    def _analyse(self, jac: sparse.csc_matrix) -> None:
-        size = jac.shape[0]
-        cols = np.repeat(np.arange(size), np.diff(jac.indptr))
-        prow, pcol = self.order[jac.indices], self.order[cols]
-        kl = int(max(0, (prow - pcol).max(initial=0)))
-        ku = int(max(0, (pcol - prow).max(initial=0)))
-        width = 2 * kl + ku + 1
-        self.slots = pcol * width + kl + ku + prow - pcol
-        self.diag_slots = np.arange(size) * width + kl + ku
-        self.lu = np.zeros((size, width))
-        self.piv = np.zeros(size, dtype=np.int64)
+    def _band(self, jac: sparse.csc_matrix) -> None:
+        """The bandwidths of the PDE's Jacobian pattern in point-major order, and
+        the storage of the band and its LU."""
+        coo = jac.tocoo()
+        diff = self.order[coo.row] - self.order[coo.col]
+        kl, ku = int(max(0, diff.max(initial=0))), int(max(0, -diff.min(initial=0)))
         self.band = (kl, ku)
-        self._pattern = (jac.indptr.copy(), jac.indices.copy())
+        self.jband = np.zeros((jac.shape[0], 2 * kl + ku + 1))
+        self.lu = np.zeros_like(self.jband)
+        self.piv = np.zeros(jac.shape[0], dtype=np.int64)
         self.info["bandwidth"] = (kl, ku)
 
     def _attempts(self, monitor) -> int:
@@ -413,13 +435,9 @@ class CompiledIntegration:
         monitor = self.solver.step_monitor
         try:
             while True:
-                if js[JAC_AGE] >= js[REUSE]:
-                    self._jacobian(y, fs[T])
                 js[RECORDS] = 0
-                lin = (self.jac_data, self.slots, self.diag_slots, self.order)
-                lin += (self.lu, self.piv, *self.band, self.sep_map, self.contact2)
                 code = self.loop(
-                    y, self.y_prev, fs, js, self.opts, self.flags, self.tab, lin,
+                    y, self.y_prev, fs, js, self.opts, self.flags, self.tab, self.lin,
                     self.rate_args, self.record, t_end, self._attempts(monitor),
                 )  # fmt: skip
                 if code == GUARD:
@@ -454,6 +472,7 @@ class CompiledIntegration:
         info, js, record = self.info, self.js, self.record
         info["steps"], info["steps_rejected"] = int(js[STEPS]), int(js[REJECTED])
         info["lu_factorizations"] = int(js[LU_COUNT])
+        info["jacobian_evaluations"] = int(js[JAC_COUNT])
         stats = info["dt_statistics"]
         for k in range(js[RECORDS]):
             if record[k, 2] > 0:
