@@ -48,10 +48,12 @@ from functools import cache
 
 import numba as nb
 import numpy as np
+from numba.extending import register_jitable
 from scipy import sparse
 
 from ..model.base import protocol_value
 from ..model.guards import contact_distance, separations
+from ..model.terms import fourth_difference
 from .interrupt import RunStopped
 from .rosenbrock import HOLD_GROWTH, PROBATION, REFACTOR_RATIO, SolverInstability
 
@@ -182,6 +184,20 @@ def guard_flag(y_old, y_new, sep_map, contact2):  # pragma: no cover - compiled
     return False
 
 
+def _fixed_uuid(dispatcher) -> None:
+    """Give a module-level dispatcher a fixed serialisation id (numba draws a random
+    one per process), so that functions referring to it keep numba's cache key."""
+    if getattr(dispatcher, "_MemoMixin__uuid", None) is None:
+        py_func = dispatcher.py_func
+        dispatcher._set_uuid(
+            f"bundling_pde:{py_func.__module__}.{py_func.__qualname__}"
+        )
+
+
+for _dispatcher in (fourth_difference, protocol_value):
+    _fixed_uuid(_dispatcher)
+
+
 @cache
 def make_loop(kernel, jacobian_kernel):
     """The compiled step loop of a rate kernel and its Jacobian kernel (one per
@@ -193,15 +209,22 @@ def make_loop(kernel, jacobian_kernel):
     s, c, m, e); `lin` the Jacobian's values with their band slots and the band LU;
     `rate_args` the rows and points of the state, the protocol table and the
     kernels' own arguments; `record` receives (t, next step, accepted step) of every
-    attempt."""
+    attempt.
 
-    @nb.njit(cache=True)
+    The kernels enter as their Python functions (``py_func``), compiled into the
+    loop: a dispatcher held by a closure would change numba's cache key from one
+    process to the next (its serialisation carries a per-process id), a function
+    does not, so the loop is cached on disk like the kernels."""
+    kernel = register_jitable(kernel.py_func)
+    jacobian_kernel = register_jitable(jacobian_kernel.py_func)
+
+    @register_jitable
     def rate(y, out, t, rate_args):  # pragma: no cover - compiled
         rows, n, times, values, args = rate_args
         bu = protocol_value(times, values, t)
         kernel(y.reshape((rows, n)), out.reshape((rows, n)), bu, *args)
 
-    @nb.njit(cache=True)
+    @register_jitable
     def jacobian(y, blocks, t, rate_args):  # pragma: no cover - compiled
         rows, n, times, values, args = rate_args
         bu = protocol_value(times, values, t)
