@@ -51,7 +51,7 @@ import numpy as np
 from numba.extending import register_jitable
 from scipy import sparse
 
-from ..model.base import protocol_value
+from ..model.base import FilamentPDE, protocol_value
 from ..model.guards import contact_distance, separations
 from ..model.terms import fourth_difference
 from .interrupt import RunStopped
@@ -368,6 +368,8 @@ def compiled_integration(solver, state, post_step_hook, dt):
         return None, "it needs the numpy backend and compiled_rate=True"
     if solver.linear_solver == "splu":
         return None, "it factorises banded matrices, not with linear_solver='splu'"
+    if not _kernels_are_the_model(type(pde)):
+        return None, f"{type(pde).__name__} has no compiled rate and Jacobian"
     try:
         kernels = (pde._rate_kernel(), pde._jacobian_kernel())
         args = tuple(pde._kernel_args(state.data.shape[-1]))
@@ -377,6 +379,25 @@ def compiled_integration(solver, state, post_step_hook, dt):
     engine = CompiledIntegration(solver, state, post_step_hook, dt, kernels, args)
     engine.rate_args = (*engine.rate_args, *tables, args)
     return engine, ""
+
+
+def _kernels_are_the_model(cls) -> bool:
+    """Whether the kernels are the model's equations: the class that defines the
+    compiled Jacobian also defines the numpy rate and Jacobian, and the compiled
+    rate is the kernel's (a subclass that changes the equations, such as the
+    nonlocal model, does not inherit the local kernels' engine)."""
+
+    def owner(name):
+        return next((c for c in cls.__mro__ if name in c.__dict__), None)
+
+    home = owner("_jacobian_kernel")
+    return (
+        home is not None
+        and owner("jacobian") is home
+        and owner("rate_array") is home
+        and owner("_rate_kernel") is home
+        and owner("make_evolution_rate") is FilamentPDE
+    )
 
 
 class CompiledIntegration:
