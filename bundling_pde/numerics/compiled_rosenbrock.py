@@ -48,14 +48,11 @@ from functools import cache
 
 import numba as nb
 import numpy as np
+from numba.core.registry import CPUDispatcher
 from numba.extending import register_jitable
 from scipy import sparse
 
-from ..model.base import FilamentPDE, protocol_value
-from ..model.guards import contact_distance, separations
-from ..model.terms import fourth_difference
 from .interrupt import RunStopped
-from .rosenbrock import HOLD_GROWTH, PROBATION, REFACTOR_RATIO, SolverInstability
 
 CHUNK = 32
 """int: most step attempts of one call of the compiled loop"""
@@ -184,18 +181,34 @@ def guard_flag(y_old, y_new, sep_map, contact2):  # pragma: no cover - compiled
     return False
 
 
-def _fixed_uuid(dispatcher) -> None:
-    """Give a module-level dispatcher a fixed serialisation id (numba draws a random
-    one per process), so that functions referring to it keep numba's cache key."""
-    if getattr(dispatcher, "_MemoMixin__uuid", None) is None:
-        py_func = dispatcher.py_func
-        dispatcher._set_uuid(
-            f"bundling_pde:{py_func.__module__}.{py_func.__qualname__}"
-        )
+@nb.njit(cache=True)
+def row_at(times, values, t):  # pragma: no cover - compiled
+    """Row of `values` in force at time `t` (``values[k]`` from ``times[k]`` on),
+    the lookup of the models' protocol tables."""
+    k = np.searchsorted(times, t, side="right") - 1
+    return values[max(k, 0)]
 
 
-for _dispatcher in (fourth_difference, protocol_value):
-    _fixed_uuid(_dispatcher)
+def fix_uuids(func, seen: set | None = None) -> None:
+    """Give the dispatchers `func` calls (through globals and closures, recursively)
+    a fixed serialisation id: numba draws a random one per process, and a function
+    compiled into the loop that refers to one would change the loop's cache key
+    from one process to the next."""
+    seen = set() if seen is None else seen
+    if id(func) in seen or not hasattr(func, "__code__"):
+        return
+    seen.add(id(func))
+    names = func.__code__.co_names
+    found = [func.__globals__.get(name) for name in names]
+    found += [cell.cell_contents for cell in func.__closure__ or ()]
+    for obj in found:
+        if isinstance(obj, CPUDispatcher):
+            if getattr(obj, "_MemoMixin__uuid", None) is None:
+                py = obj.py_func
+                obj._set_uuid(f"bundling_pde:{py.__module__}.{py.__qualname__}")
+            fix_uuids(obj.py_func, seen)
+        elif callable(obj):
+            fix_uuids(obj, seen)
 
 
 @cache
@@ -215,19 +228,21 @@ def make_loop(kernel, jacobian_kernel):
     loop: a dispatcher held by a closure would change numba's cache key from one
     process to the next (its serialisation carries a per-process id), a function
     does not, so the loop is cached on disk like the kernels."""
+    fix_uuids(kernel.py_func)
+    fix_uuids(jacobian_kernel.py_func)
     kernel = register_jitable(kernel.py_func)
     jacobian_kernel = register_jitable(jacobian_kernel.py_func)
 
     @register_jitable
     def rate(y, out, t, rate_args):  # pragma: no cover - compiled
         rows, n, times, values, args = rate_args
-        bu = protocol_value(times, values, t)
+        bu = row_at(times, values, t)
         kernel(y.reshape((rows, n)), out.reshape((rows, n)), bu, *args)
 
     @register_jitable
     def jacobian(y, blocks, t, rate_args):  # pragma: no cover - compiled
         rows, n, times, values, args = rate_args
-        bu = protocol_value(times, values, t)
+        bu = row_at(times, values, t)
         jacobian_kernel(y.reshape((rows, n)), blocks, bu, *args)
 
     @nb.njit(cache=True)
@@ -236,8 +251,8 @@ def make_loop(kernel, jacobian_kernel):
     ):  # pragma: no cover - compiled
         gamma, a, s, c, m, e = tab
         blocks, jband, perm, lu, piv, kl, ku, sep_map, contact2 = lin
-        rtol, atol, dt_min, dt_max, exponent = opts
-        adaptive, guard, reuse_default = flags
+        rtol, atol, dt_min, dt_max, exponent, refactor, hold = opts
+        adaptive, guard, reuse_default, probation = flags
         size, stages = y.shape[0], m.shape[0]
         u = np.zeros((stages, size))
         work = np.empty((4, size))
@@ -257,7 +272,7 @@ def make_loop(kernel, jacobian_kernel):
             fs[TAU_TRIED] = tau
             tau_lu = fs[TAU_LU]
             ratio = tau / tau_lu if tau_lu > 0 else math.inf
-            if js[NEW_JAC] or not 1 / REFACTOR_RATIO <= ratio <= REFACTOR_RATIO:
+            if js[NEW_JAC] or not 1 / refactor <= ratio <= refactor:
                 shifted_band(lu, jband, kl + ku, gamma * tau)
                 if band_factor(lu, piv, kl, ku):
                     return SINGULAR
@@ -304,9 +319,9 @@ def make_loop(kernel, jacobian_kernel):
                 fs[T] = t + tau
                 y_prev[:] = y
                 y[:] = y_new
-                _accept(fs, js, tau, err, exponent, adaptive, dt_max, reuse_default)
+                _accept(fs, js, tau, err, opts, adaptive, reuse_default)
             else:
-                _reject(fs, js, tau, err, exponent)
+                _reject(fs, js, tau, err, exponent, probation)
                 if fs[TAU] < dt_min:
                     return COLLAPSE
             k = js[RECORDS]
@@ -321,9 +336,7 @@ def make_loop(kernel, jacobian_kernel):
 
 
 @nb.njit(cache=True)
-def _accept(
-    fs, js, tau, err, exponent, adaptive, dt_max, reuse_default
-):  # pragma: no cover
+def _accept(fs, js, tau, err, opts, adaptive, reuse_default):  # pragma: no cover
     """:meth:`~bundling_pde.numerics.rosenbrock._Integration.accept`."""
     js[STEPS] += 1
     js[JAC_AGE] += 1
@@ -333,17 +346,18 @@ def _accept(
             js[REUSE] = reuse_default
     if not adaptive:
         return
+    exponent, hold, dt_max = opts[4], opts[6], opts[3]
     factor = 5.0 if err == 0 else min(5.0, 0.9 * err**exponent)
     if tau < fs[TAU] and factor >= 1:
         return
     factor = max(0.2, factor)
-    if 1 <= factor <= HOLD_GROWTH and tau == fs[TAU_LU]:
+    if 1 <= factor <= hold and tau == fs[TAU_LU]:
         return
     fs[TAU] = min(dt_max, tau * factor)
 
 
 @nb.njit(cache=True)
-def _reject(fs, js, tau, err, exponent):  # pragma: no cover - compiled
+def _reject(fs, js, tau, err, exponent, probation):  # pragma: no cover - compiled
     """:meth:`~bundling_pde.numerics.rosenbrock._Integration.reject` (the caller
     checks ``dt_min``)."""
     js[REJECTED] += 1
@@ -352,11 +366,20 @@ def _reject(fs, js, tau, err, exponent):  # pragma: no cover - compiled
     if js[JAC_AGE] > 0:
         js[JAC_AGE] = js[REUSE]
         js[REUSE] = 1
-        js[PROBATION_LEFT] = PROBATION
+        js[PROBATION_LEFT] = probation
 
 
-def compiled_integration(solver, state, post_step_hook, dt):
+def compiled_integration(solver, state, post_step_hook, dt, *, control, error):
     """The compiled engine of `solver` on `state`, or the reason it cannot run.
+
+    Args:
+        solver: the :class:`~bundling_pde.numerics.rosenbrock.RosenbrockSolver`
+        state: the initial state
+        post_step_hook (callable): py-pde's post-step hook (the guard rails)
+        dt (float): the first step
+        control (tuple): the step control's (refactor ratio, hold growth,
+            probation) of :mod:`bundling_pde.numerics.rosenbrock`
+        error (type): the exception of a collapsed step
 
     Returns:
         (:class:`CompiledIntegration` or None, str): the engine, or None and why:
@@ -376,8 +399,9 @@ def compiled_integration(solver, state, post_step_hook, dt):
         tables = (pde._bu_times, pde._bu_values)
     except (AttributeError, NotImplementedError, TypeError):
         return None, f"{type(pde).__name__} has no compiled rate and Jacobian"
-    engine = CompiledIntegration(solver, state, post_step_hook, dt, kernels, args)
+    engine = CompiledIntegration(solver, state, post_step_hook, dt, kernels, control)
     engine.rate_args = (*engine.rate_args, *tables, args)
+    engine.error = error
     return engine, ""
 
 
@@ -396,7 +420,7 @@ def _kernels_are_the_model(cls) -> bool:
         and owner("jacobian") is home
         and owner("rate_array") is home
         and owner("_rate_kernel") is home
-        and owner("make_evolution_rate") is FilamentPDE
+        and owner("make_evolution_rate") in home.__mro__
     )
 
 
@@ -405,7 +429,7 @@ class CompiledIntegration:
     tracker interval to the next, the Jacobian's evaluation, and the monitor and
     guard rails in Python between calls of the loop (see the module docstring)."""
 
-    def __init__(self, solver, state, post_step_hook, dt, kernels, args):
+    def __init__(self, solver, state, post_step_hook, dt, kernels, control):
         self.solver, self.info = solver, solver.info
         self.shape = state.data.shape
         rows, n = self.shape[0], int(np.prod(self.shape[1:]))
@@ -415,17 +439,14 @@ class CompiledIntegration:
         tab = solver.tableau
         self.tab = (tab.gamma, tab.a, tab.s, tab.c, tab.m, tab.e)
         self.opts = (solver.rtol, solver.atol, solver.dt_min, solver.dt_max)
-        self.opts += (-1.0 / tab.order,)
+        self.opts += (-1.0 / tab.order, float(control[0]), float(control[1]))
         self.post_step_hook = post_step_hook
         guard = self.info.get("post_step_data") is not None
         self.flags = (bool(solver.adaptive), guard, int(solver.jacobian_reuse))
+        self.flags += (int(control[2]),)
         self.sep_map = self._separation_map(rows) if guard else np.zeros((0, 2, rows))
-        scene = getattr(solver.pde, "scene", None)
-        self.contact2 = (
-            (1 + 1e-6) * contact_distance(scene.eps_a, scene.eps_h) ** 2
-            if guard
-            else 0.0
-        )
+        scene = solver.pde.scene  # flag below 1.5 radii; the hook decides
+        self.contact2 = (1.5 * scene.eps_a / scene.eps_h) ** 2 if guard else 0.0
         perm = np.arange(size).reshape(rows, n).T.ravel()  # point-major: new -> old
         self.order = np.empty_like(perm)
         self.order[perm] = np.arange(size)  # old -> new
@@ -445,11 +466,12 @@ class CompiledIntegration:
         self.info["rate"] = "compiled"
 
     def _separation_map(self, rows: int) -> np.ndarray:
-        """C (P, 2, rows): the guards' separations as linear maps of the state rows."""
+        """C (P, 2, rows): the separations of all pairs of the guards' positions
+        (``pde._guard_positions``, linear in the state) as maps of the state rows."""
         unit = np.eye(rows)[:, :, None]  # row r of state r is 1 (one point)
-        pde = self.solver.pde
-        sep = [separations(pde._guard_positions(unit[r]))[..., 0] for r in range(rows)]
-        return np.ascontiguousarray(np.stack(sep, axis=-1))
+        pos = np.stack([self.solver.pde._guard_positions(e)[..., 0] for e in unit])
+        a, b = np.triu_indices(pos.shape[1], 1)  # pos: (rows, M, 2)
+        return np.ascontiguousarray(np.moveaxis(pos[:, a] - pos[:, b], 0, -1))
 
     def _band(self, jac: sparse.csc_matrix) -> None:
         """The bandwidths of the PDE's Jacobian pattern in point-major order, and
@@ -525,20 +547,18 @@ class CompiledIntegration:
                 info["t_stopped"] = self.fs[T]
                 info["dt"] = self.fs[TAU]
                 if self.flags[1]:
-                    info["post_step_data"] = separations(
-                        self.solver.pde._guard_positions(self.y.reshape(self.shape))
-                    )
+                    info["post_step_data"] = self.post_step_hook(
+                        self.y.reshape(self.shape), self.fs[T], None
+                    )[1]
                 raise RunStopped(f"stopped at t={self.fs[T]:.6g} ({reason})")
 
     def _raise_for(self, code: int) -> None:
         """The error of a loop that stopped without reaching the end."""
         fs, solver = self.fs, self.solver
         if code == COLLAPSE:
-            raise SolverInstability(
-                solver._describe(self.y, fs[T], fs[TAU_TRIED], self.shape)
-            )
+            raise self.error(solver._describe(self.y, fs[T], fs[TAU_TRIED], self.shape))
         if code == NON_FINITE:
-            raise SolverInstability(
+            raise self.error(
                 f"fixed step dt={fs[TAU_TRIED]:.3g} gave a non-finite state at "
                 f"t={fs[T]:.6g}; use a smaller dt or adaptive steps"
             )

@@ -52,6 +52,7 @@ from pde.solvers.base import SolverBase
 from pde.tools.math import OnlineStatistics
 from scipy import sparse
 
+from .compiled_rosenbrock import compiled_integration
 from .interrupt import RunStopped
 from .linsolve import ShiftedFactorizer
 from .validate import positive
@@ -287,9 +288,10 @@ class RosenbrockSolver(SolverBase):
         )
         hook = self._make_post_step_hook(state)
         if self.engine != "python":
-            from .compiled_rosenbrock import compiled_integration
-
-            integration, why = compiled_integration(self, state, hook, dt)
+            control = (REFACTOR_RATIO, HOLD_GROWTH, PROBATION)
+            integration, why = compiled_integration(
+                self, state, hook, dt, control=control, error=SolverInstability
+            )
             if integration is not None:
                 return integration.advance
             if self.engine == "compiled":
