@@ -228,8 +228,6 @@ def make_loop(kernel, jacobian_kernel):
     loop: a dispatcher held by a closure would change numba's cache key from one
     process to the next (its serialisation carries a per-process id), a function
     does not, so the loop is cached on disk like the kernels."""
-    fix_uuids(kernel.py_func)
-    fix_uuids(jacobian_kernel.py_func)
     kernel = register_jitable(kernel.py_func)
     jacobian_kernel = register_jitable(jacobian_kernel.py_func)
 
@@ -332,6 +330,7 @@ def make_loop(kernel, jacobian_kernel):
                 return GUARD
         return CHUNK_END
 
+    fix_uuids(loop.py_func)
     return loop
 
 
