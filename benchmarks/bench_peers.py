@@ -3,8 +3,9 @@
 Contenders, interleaved in one run (for every tolerance of the ladder each contender
 runs in turn, so that load on the shared machine hits all of them alike):
 
-* ``ours``: ``eq.solve(..., solver="rosenbrock")`` with its defaults (numpy backend,
-  guard rails on, as a user runs it);
+* ``ours``: ``eq.solve(..., solver="rosenbrock", engine="auto")``, the compiled engine
+  (:mod:`bundling_pde.numerics.compiled_rosenbrock`) with the solver's other defaults
+  (numpy backend, guard rails on);
 * ``cvode fd-band``: SUNDIALS CVODE (BDF, orders 1-5) through scikit-sundae on our
   compiled rate, with its own finite-difference banded Jacobian; the unknowns are
   handed to it point by point (all components at one arclength together), which keeps
@@ -30,7 +31,7 @@ and problem (compilation, caches).
     python benchmarks/bench_peers.py              # the whole matrix, ~10-20 min
     python benchmarks/bench_peers.py --quick      # three cells, short ladder, small budgets
     python benchmarks/bench_peers.py --cells pair60 n16 --budget 30
-    python benchmarks/bench_peers.py --step-cost  # our cost per step against N only
+    python benchmarks/bench_peers.py --step-cost  # our cost per step against N, per engine
 """
 
 from __future__ import annotations
@@ -130,6 +131,7 @@ def run_ours(eq, t_end, rtol):
         t_end,
         dt=1e-6,
         solver="rosenbrock",
+        engine="auto",
         tracker=None,
         backend="numpy",
         rtol=rtol,
@@ -346,29 +348,36 @@ def table(results: list[dict]) -> str:
     return "\n".join(lines)
 
 
-def step_cost(counts=(4, 8, 16), t_end=0.5, rtol=1e-4) -> None:
-    """Our wall time per accepted step against the number of filaments (random bases,
-    Bu 10, n = 128), for each factorisation, and the fitted exponent."""
-    print(f"\ncost per step, ours, to t = {t_end}, rtol {rtol:g}:")
-    for method in ("auto", "banded", "splu"):
+def step_cost(counts=(2, 4, 8, 16), t_end=0.1, rtol=1e-4) -> None:
+    """Our wall time per step attempt against the number of filaments (random bases,
+    Bu 10, n = 128), for each engine and factorisation, and the fitted exponent."""
+    print(f"\ncost per step attempt, ours, to t = {t_end}, rtol {rtol:g}:")
+    for engine, method in (
+        ("compiled", "auto"),
+        ("python", "auto"),
+        ("python", "splu"),
+    ):
         costs = []
         for count in counts:
             eq = make_pde(Scene(random_bases(count), 10.0))
             state = eq.get_initial_state(N_POINTS)
             kwargs = dict(solver="rosenbrock", tracker=None, backend="numpy")
-            kwargs.update(rtol=rtol, atol=rtol / 100, linear_solver=method)
-            eq.solve(state, 1e-3, **kwargs)  # warm-up
+            kwargs.update(
+                rtol=rtol, atol=rtol / 100, linear_solver=method, engine=engine
+            )
+            eq.solve(state, 1e-4, **kwargs)  # warm-up
             start = time.perf_counter()
             _, info = eq.solve(state, t_end, ret_info=True, **kwargs)
             wall = time.perf_counter() - start
             steps = info["solver"]["steps"] + info["solver"]["steps_rejected"]
             costs.append(wall / steps)
             print(
-                f"  {method:6s} N = {count:2d}: {steps:4d} steps, "
-                f"{1e3 * wall / steps:6.2f} ms per step ({info['solver']['linear_solver']})"
+                f"  {engine:8s} {method:6s} N = {count:2d}: {steps:4d} attempts, "
+                f"{1e3 * wall / steps:7.2f} ms per attempt "
+                f"({info['solver']['linear_solver']})"
             )
         fit = np.polyfit(np.log(counts), np.log(costs), 1)[0]
-        print(f"  {method:6s} cost per step ~ N^{fit:.2f}")
+        print(f"  {engine:8s} {method:6s} cost per attempt ~ N^{fit:.2f}")
 
 
 def main(

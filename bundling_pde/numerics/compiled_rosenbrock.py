@@ -85,6 +85,7 @@ def band_factor(lu, piv, kl, ku):  # pragma: no cover - compiled
     m = lu.shape[0]
     kv = kl + ku
     ju = 0
+    col = np.empty(kl + 1)
     for j in range(m):
         km = min(kl, m - 1 - j)
         jp, big = 0, abs(lu[j, kv])
@@ -102,12 +103,14 @@ def band_factor(lu, piv, kl, ku):  # pragma: no cover - compiled
         inv = 1.0 / lu[j, kv]
         for k in range(1, km + 1):
             lu[j, kv + k] *= inv
+            col[k] = lu[j, kv + k]  # a copy: the update below reads no aliased row
         for c in range(j + 1, ju + 1):
-            u = lu[c, kv + j - c]
+            row = lu[c]
+            off = kv + j - c
+            u = row[off]
             if u != 0.0:
-                off = kv + j - c
                 for k in range(1, km + 1):
-                    lu[c, off + k] -= lu[j, kv + k] * u
+                    row[off + k] -= col[k] * u
     return 0
 
 

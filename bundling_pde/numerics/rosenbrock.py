@@ -206,7 +206,7 @@ class RosenbrockSolver(SolverBase):
         linear_solver: str = "auto",
         jacobian_reuse: int = 10,
         compiled_rate: bool = True,
-        engine: str = "auto",
+        engine: str = "python",
         step_monitor: Callable[[float, float], str | None] | None = None,
     ):
         r"""
@@ -229,8 +229,8 @@ class RosenbrockSolver(SolverBase):
                 kernel when it offers one
             engine (str): ``"compiled"``: the whole step loop in numba with the
                 PDE's rate kernel (:mod:`bundling_pde.numerics.compiled_rosenbrock`,
-                the local models on the numpy backend); ``"python"``: the loop of
-                this module; ``"auto"`` (default): compiled where it can run
+                the local models on the numpy backend); ``"python"`` (default):
+                the loop of this module; ``"auto"``: compiled where it can run
             step_monitor (callable): ``step_monitor(t, dt)``, called after every
                 step attempt; when it returns a reason (not `None`) the run ends
                 at that step with :class:`~bundling_pde.numerics.interrupt.RunStopped`

@@ -24,6 +24,7 @@ THREE = Scene(bases=[(0.0, -0.5), (0.6, 0.3), (-0.4, 0.4)], bundling_number=30.0
 
 def run(eq, t_end, n=32, **kwargs):
     kwargs = dict(solver="rosenbrock", tracker=None, backend="numpy", **kwargs)
+    kwargs.setdefault("engine", "compiled")
     res, info = eq.solve(eq.get_initial_state(n), t_end, ret_info=True, **kwargs)
     return res.data, info["solver"]
 
@@ -113,7 +114,9 @@ def test_compiled_stable_far_above_explicit_limit():
 def test_step_budget_stops_at_that_step():
     eq = make_pde(THREE)
     monitor = StepMonitor(max_steps=45)
-    sol = solve(eq, eq.get_initial_state(32), 1.0, monitor=monitor, rtol=1e-6)
+    sol = solve(
+        eq, eq.get_initial_state(32), 1.0, monitor=monitor, rtol=1e-6, engine="auto"
+    )
     assert sol.stop_reason == "max_steps" and 0 < sol.t < 1.0
     info = sol.info["solver"]
     assert info["engine"] == "compiled"
@@ -131,7 +134,7 @@ def test_sigint_ends_the_compiled_run_at_a_step():
 
     monitor = StepMonitor(progress=progress, progress_every=0.0)
     with monitor.catch_signals():
-        sol = solve(eq, eq.get_initial_state(32), 2.0, monitor=monitor)
+        sol = solve(eq, eq.get_initial_state(32), 2.0, monitor=monitor, engine="auto")
     assert sol.stop_reason == "SIGINT" and 0 < sol.t < 2.0
     assert monitor.steps < 20 + 32  # within one chunk of attempts
 
@@ -163,14 +166,21 @@ def test_crossing_in_a_fixed_step_gives_the_guard_message():
 
 
 def test_engine_choice():
-    """auto: compiled for the local models, Python for the nonlocal one; a bad
+    """auto: compiled for the local models, Python for the nonlocal one (and by
+    default); a bad
     engine, or compiled where it cannot run, is refused with the reason."""
     eq = make_pde(PAIR)
     with pytest.raises(ValueError, match="engine must be one of"):
         run(eq, 0.01, engine="numba")
     with pytest.raises(ValueError, match="engine='compiled' cannot run here"):
         run(eq, 0.01, engine="compiled", linear_solver="splu")
+    assert run(eq, 1e-3, engine="auto")[1]["engine"] == "compiled"
+    assert run(eq, 1e-3, engine="python")[1]["engine"] == "python"
+    default = eq.solve(
+        eq.get_initial_state(32), 1e-3, solver="rosenbrock", ret_info=True
+    )
+    assert default[1]["solver"]["engine"] == "python"
     nonlocal_eq = make_pde(Scene.two_filaments(2.0, hydrodynamics_model="nonlocal"))
-    assert run(nonlocal_eq, 1e-3, n=16)[1]["engine"] == "python"
+    assert run(nonlocal_eq, 1e-3, n=16, engine="auto")[1]["engine"] == "python"
     with pytest.raises(ValueError, match="NonlocalPDE has no compiled rate"):
         run(nonlocal_eq, 1e-3, n=16, engine="compiled")
