@@ -7,25 +7,24 @@ the stages of the W-method with the PDE's own rate kernel
 (:meth:`~bundling_pde.model.base.FilamentPDE._rate_kernel`), the error norm, the
 step-size control and the rule of Jacobian reuse of
 :class:`~bundling_pde.numerics.rosenbrock._Integration`, the same arithmetic in the
-same order. The loop returns to Python
+same order, with the PDE's compiled Jacobian in point blocks
+(:mod:`bundling_pde.model.jacobian_kernels`). The loop returns to Python
 
-* when the Jacobian is due (it is evaluated by ``pde.jacobian`` at the step's start,
-  as in the Python engine, then kept for up to ``jacobian_reuse`` steps);
 * after at most :data:`CHUNK` step attempts, so that the step monitor (signals, the
   wall-time and step budgets, progress) sees every attempt, replayed in order; a
   budget of steps shortens the chunk so that a run stops at exactly that step;
 * when a step is flagged by the compiled guard check :func:`guard_flag` (a pair
-  closer than the contact distance, or a separation that reversed), whereupon the
-  PDE's post-step hook (:mod:`bundling_pde.model.guards`) decides with its own
-  message; on step-size collapse (:class:`~bundling_pde.numerics.rosenbrock.
-  SolverInstability` with the message of ``describe_instability``), and at the
-  tracker time.
+  closer than 1.5 radii, or a separation that reversed), whereupon the PDE's
+  post-step hook (:mod:`bundling_pde.model.guards`) decides with its own message;
+* on step-size collapse (:class:`~bundling_pde.numerics.rosenbrock.SolverInstability`
+  with the message of ``describe_instability``), on a non-finite fixed step, and at
+  the tracker time.
 
 The shifted matrix :math:`I - \gamma\tau W` is stored and factorised as a band
 matrix with partial pivoting (:func:`band_factor`, LAPACK's ``dgbtf2``) with the
 unknowns ordered point by point (all 2N components of one arclength together): the
 fourth difference couples points at most three apart and the pair terms couple the
-components of one point, so the half-bandwidths are below :math:`4 \cdot 2N`.
+components of one point, so the half-bandwidths are at most :math:`4 \cdot 2N - 2`.
 
 The loop is compiled once per rate kernel (one per combination of pair terms) and
 cached on disk by numba, so a scene pays no compilation after the first run of its
