@@ -293,3 +293,40 @@ def test_no_module_below_the_command_line_names_a_flag():
                 if id(node) not in docs and flag.search(node.value):
                     found.append(f"{path.relative_to(ROOT)}:{node.lineno}")
     assert found == []
+
+
+MAX_FUNCTION_LINES = 80
+
+
+def long_functions(tree: ast.Module) -> list[tuple[str, int, int]]:
+    """(name, line, length) of every function longer than :data:`MAX_FUNCTION_LINES`
+    from its ``def`` to its last line: methods, decorated and nested functions
+    included (a nested function's lines also count in the one around it)."""
+    return [
+        (node.name, node.lineno, node.end_lineno - node.lineno + 1)
+        for node in ast.walk(tree)
+        if isinstance(node, ast.FunctionDef | ast.AsyncFunctionDef)
+        and node.end_lineno - node.lineno + 1 > MAX_FUNCTION_LINES
+    ]
+
+
+def test_function_length_check_sees_nested_and_decorated_functions():
+    body = "        x = 1\n" * MAX_FUNCTION_LINES
+    source = f"@cache\ndef outer():\n    @njit\n    def inner():\n{body}    return 1\n"
+    assert [name for name, *_ in long_functions(ast.parse(source))] == [
+        "outer",
+        "inner",
+    ]
+    limit = "    def method(self):\n" + "        x = 1\n" * (MAX_FUNCTION_LINES - 1)
+    assert long_functions(ast.parse(f"class A:\n{limit}")) == []  # at the limit
+    longer = f"class A:\n{limit}        y = 2\n"
+    assert long_functions(ast.parse(longer)) == [("method", 2, MAX_FUNCTION_LINES + 1)]
+
+
+def test_no_function_is_longer_than_80_lines():
+    found = [
+        f"{path.relative_to(ROOT)}:{line} {name} ({length} lines)"
+        for path in sorted(PACKAGE.rglob("*.py"))
+        for name, line, length in long_functions(parsed(path))
+    ]
+    assert found == []

@@ -224,7 +224,9 @@ def make_loop(kernel, jacobian_kernel):
     s, c, m, e); `lin` the Jacobian's values with their band slots and the band LU;
     `rate_args` the rows and points of the state, the protocol table and the
     kernels' own arguments; `record` receives (t, next step, accepted step) of every
-    attempt.
+    attempt. The parts without the kernels are module-level numba functions
+    (:func:`_refactor`, :func:`_stage_solve`, :func:`_error_norm`,
+    :func:`_conclude`).
 
     The kernels enter as their Python functions (``py_func``), compiled into the
     loop: a dispatcher held by a closure would change numba's cache key from one
@@ -234,77 +236,46 @@ def make_loop(kernel, jacobian_kernel):
     jacobian_kernel = register_jitable(jacobian_kernel.py_func)
 
     @register_jitable
-    def rate(y, out, t, rate_args):  # pragma: no cover - compiled
-        rows, n, times, values, args = rate_args
-        bu = row_at(times, values, t)
-        kernel(y.reshape((rows, n)), out.reshape((rows, n)), bu, *args)
-
-    @register_jitable
     def jacobian(y, blocks, t, rate_args):  # pragma: no cover - compiled
         rows, n, times, values, args = rate_args
         bu = row_at(times, values, t)
         jacobian_kernel(y.reshape((rows, n)), blocks, bu, *args)
 
+    @register_jitable
+    def stages(y, u, work, t, tau, tab, lin, rate_args):  # pragma: no cover
+        """The stages `u` of the W-method from `y` at `t` with the step `tau`."""
+        rows, n, times, values, args = rate_args
+        a, s, c = tab[1], tab[2], tab[3]
+        arg, f, b = work[0], work[1], work[3]
+        for i in range(u.shape[0]):
+            arg[:] = y
+            for j in range(i):
+                arg += a[i, j] * u[j]
+            bu = row_at(times, values, t + c[i] * tau)
+            kernel(arg.reshape((rows, n)), f.reshape((rows, n)), bu, *args)
+            _stage_solve(u, i, f, b, tau, s, lin)
+
     @nb.njit(cache=True)
     def loop(
         y, y_prev, fs, js, opts, flags, tab, lin, rate_args, record, t_end, max_attempts
     ):  # pragma: no cover - compiled
-        gamma, a, s, c, m, e = tab
-        blocks, jband, perm, lu, piv, kl, ku, sep_map, contact2 = lin
-        rtol, atol, dt_min, dt_max, exponent, refactor, hold = opts
-        adaptive, guard, reuse_default, probation = flags
-        size, stages = y.shape[0], m.shape[0]
-        u = np.zeros((stages, size))
-        work = np.empty((4, size))
-        arg, f, y_new, b = work[0], work[1], work[2], work[3]
+        adaptive = flags[0]
+        u = np.zeros((tab[4].shape[0], y.shape[0]))
+        work = np.empty((4, y.shape[0]))
         attempts = 0
         while attempts < max_attempts:
             t = fs[T]
             if not t < t_end - 1e-12 * max(1.0, abs(t_end)):
                 return DONE
             if js[JAC_AGE] >= js[REUSE]:
-                jacobian(y, blocks, t, rate_args)
-                blocks_to_band(blocks, jband, kl, ku)
-                js[JAC_AGE] = 0
-                js[NEW_JAC] = 1
-                js[JAC_COUNT] += 1
+                jacobian(y, lin[0], t, rate_args)
+                _new_jacobian(js, lin)
             tau = min(fs[TAU], t_end - t)
             fs[TAU_TRIED] = tau
-            tau_lu = fs[TAU_LU]
-            ratio = tau / tau_lu if tau_lu > 0 else math.inf
-            if js[NEW_JAC] or not 1 / refactor <= ratio <= refactor:
-                shifted_band(lu, jband, kl + ku, gamma * tau)
-                if band_factor(lu, piv, kl, ku):
-                    return SINGULAR
-                fs[TAU_LU] = tau
-                js[NEW_JAC] = 0
-                js[LU_COUNT] += 1
-            for i in range(stages):
-                arg[:] = y
-                for j in range(i):
-                    arg += a[i, j] * u[j]
-                rate(arg, f, t + c[i] * tau, rate_args)
-                for k in range(size):
-                    b[perm[k]] = tau * f[k]
-                for j in range(i):
-                    for k in range(size):
-                        b[perm[k]] += s[i, j] * u[j, k]
-                band_solve(lu, piv, kl, ku, b)
-                for k in range(size):
-                    u[i, k] = b[perm[k]]
-            acc, finite = 0.0, True
-            for k in range(size):
-                yk = y[k]
-                for i in range(stages):
-                    yk += m[i] * u[i, k]
-                y_new[k] = yk
-                finite = finite and math.isfinite(yk)
-                ek = 0.0
-                for i in range(stages):
-                    ek += e[i] * u[i, k]
-                ek /= atol + rtol * max(abs(y[k]), abs(yk))
-                acc += ek * ek
-            err = math.sqrt(acc / size)
+            if _refactor(fs, js, tau, tab[0], lin, opts[5]):
+                return SINGULAR
+            stages(y, u, work, t, tau, tab, lin, rate_args)
+            err, finite = _error_norm(y, u, work[2], tab, opts)
             if not (finite and math.isfinite(err)):
                 if not adaptive:
                     fs[TAU] = tau
@@ -313,27 +284,119 @@ def make_loop(kernel, jacobian_kernel):
             elif not adaptive:
                 err = min(err, 1.0)
             attempts += 1
-            accepted = err <= 1
-            if accepted:
-                fs[T_PREV] = t
-                fs[T] = t + tau
-                y_prev[:] = y
-                y[:] = y_new
-                _accept(fs, js, tau, err, opts, adaptive, reuse_default)
-            else:
-                _reject(fs, js, tau, err, exponent, probation)
-                if fs[TAU] < dt_min:
-                    return COLLAPSE
-            k = js[RECORDS]
-            record[k, 0], record[k, 1] = fs[T], fs[TAU]
-            record[k, 2] = tau if accepted else 0.0
-            js[RECORDS] = k + 1
-            if accepted and guard and guard_flag(y_prev, y, sep_map, contact2):
-                return GUARD
+            code = _conclude(
+                y, y_prev, work[2], fs, js, tau, err, opts, flags, lin, record
+            )
+            if code != _NEXT:
+                return code
         return CHUNK_END
 
     fix_uuids(loop.py_func)
     return loop
+
+
+_NEXT = -1
+"""int: :func:`_conclude`'s answer when the loop goes on"""
+
+
+@nb.njit(cache=True)
+def _new_jacobian(js, lin):  # pragma: no cover - compiled
+    """The Jacobian's blocks (just evaluated) into its band; the counters."""
+    blocks_to_band(lin[0], lin[1], lin[5], lin[6])
+    js[JAC_AGE] = 0
+    js[NEW_JAC] = 1
+    js[JAC_COUNT] += 1
+
+
+@nb.njit(cache=True)
+def _refactor(fs, js, tau, gamma, lin, refactor):  # pragma: no cover - compiled
+    r"""Factorise :math:`I - \gamma\tau J` anew after a new Jacobian or a change of
+    the step beyond the ratio `refactor`; returns whether the matrix is singular."""
+    jband, lu, piv, kl, ku = lin[1], lin[3], lin[4], lin[5], lin[6]
+    tau_lu = fs[TAU_LU]
+    ratio = tau / tau_lu if tau_lu > 0 else math.inf
+    if js[NEW_JAC] or not 1 / refactor <= ratio <= refactor:
+        shifted_band(lu, jband, kl + ku, gamma * tau)
+        if band_factor(lu, piv, kl, ku):
+            return True
+        fs[TAU_LU] = tau
+        js[NEW_JAC] = 0
+        js[LU_COUNT] += 1
+    return False
+
+
+@nb.njit(cache=True)
+def _stage_solve(u, i, f, b, tau, s, lin):  # pragma: no cover - compiled
+    r"""Stage `i`: :math:`u_i` from :math:`(I - \gamma\tau J) u_i = \tau f +
+    \sum_{j<i} s_{ij} u_j` with the band LU (in point-major order, `b` the work)."""
+    perm, lu, piv, kl, ku = lin[2], lin[3], lin[4], lin[5], lin[6]
+    size = f.shape[0]
+    for k in range(size):
+        b[perm[k]] = tau * f[k]
+    for j in range(i):
+        for k in range(size):
+            b[perm[k]] += s[i, j] * u[j, k]
+    band_solve(lu, piv, kl, ku, b)
+    for k in range(size):
+        u[i, k] = b[perm[k]]
+
+
+@nb.njit(cache=True)
+def _error_norm(y, u, y_new, tab, opts):  # pragma: no cover - compiled
+    """The new state `y_new` from the stages, the RMS error norm of the embedded
+    estimate and whether the new state is finite."""
+    m, e = tab[4], tab[5]
+    rtol, atol = opts[0], opts[1]
+    size, stages = y.shape[0], m.shape[0]
+    acc, finite = 0.0, True
+    for k in range(size):
+        yk = y[k]
+        for i in range(stages):
+            yk += m[i] * u[i, k]
+        y_new[k] = yk
+        finite = finite and math.isfinite(yk)
+        ek = 0.0
+        for i in range(stages):
+            ek += e[i] * u[i, k]
+        ek /= atol + rtol * max(abs(y[k]), abs(yk))
+        acc += ek * ek
+    return math.sqrt(acc / size), finite
+
+
+@nb.njit(cache=True)
+def _conclude(
+    y, y_prev, y_new, fs, js, tau, err, opts, flags, lin, record
+):  # pragma: no cover - compiled
+    """Accept (`y_new` into `y`, the old state into `y_prev`) or reject the step
+    and record the attempt (:func:`_record`, not a collapsed one); returns
+    :data:`COLLAPSE`, :data:`GUARD` (an accepted step the guard check flags) or
+    :data:`_NEXT`."""
+    adaptive, guard, reuse_default, probation = flags
+    accepted = err <= 1
+    if accepted:
+        t = fs[T]
+        fs[T_PREV] = t
+        fs[T] = t + tau
+        y_prev[:] = y
+        y[:] = y_new
+        _accept(fs, js, tau, err, opts, adaptive, reuse_default)
+    else:
+        _reject(fs, js, tau, err, opts[4], probation)
+        if fs[TAU] < opts[2]:
+            return COLLAPSE
+    _record(record, fs, js, tau if accepted else 0.0)
+    if accepted and guard and guard_flag(y_prev, y, lin[7], lin[8]):
+        return GUARD
+    return _NEXT
+
+
+@nb.njit(cache=True)
+def _record(record, fs, js, step):  # pragma: no cover - compiled
+    """(t, next step, accepted `step` or 0) of an attempt into the next row."""
+    k = js[RECORDS]
+    record[k, 0], record[k, 1] = fs[T], fs[TAU]
+    record[k, 2] = step
+    js[RECORDS] = k + 1
 
 
 @nb.njit(cache=True)
