@@ -53,12 +53,7 @@ def main(
     tracker = WindingTracker(eq, 0.005)
     t_end = cycles * (run_time + tumble_time) + run_time
     run = solve_scene(
-        scene,
-        t_end,
-        grid_points=grid_points,
-        protocol=protocol,
-        interval=0.005,
-        trackers=[tracker],
+        scene, t_end, grid_points=grid_points, protocol=protocol, interval=0.005, trackers=[tracker]
     )
     w = np.c_[tracker.times, tracker.windings]
     fig, (ax1, ax2) = plt.subplots(2, 1, figsize=(7, 5), sharex=True)
