@@ -230,9 +230,7 @@ class RosenbrockSolver(SolverBase):
                 Jacobian, refactorised in :math:`O(m^2)` at every step size) or
                 ``"auto"``: for a sparse Jacobian banded when narrow, else SuperLU;
                 for a dense one (the nonlocal model) the dense LU (see
-                :mod:`bundling_pde.numerics.linsolve`). A sparse method given a
-                dense Jacobian stores it as a full pattern, a dense one densifies a
-                sparse Jacobian.
+                :mod:`bundling_pde.numerics.linsolve`)
             jacobian_reuse (int): most accepted steps one Jacobian serves (1: a fresh
                 Jacobian and LU at every step, the classical Rosenbrock method)
             compiled_rate (bool): on the numpy backend, use the PDE's compiled rate
@@ -263,10 +261,8 @@ class RosenbrockSolver(SolverBase):
                 f"jacobian_reuse must be an integer >= 1, got {jacobian_reuse!r}"
             )
         ShiftedFactorizer(method=linear_solver)  # ValueError for an unknown method
-        self.rtol = rtol
-        self.atol = atol
-        self.dt_min = dt_min
-        self.dt_max = dt_max
+        self.rtol, self.atol = rtol, atol
+        self.dt_min, self.dt_max = dt_min, dt_max
         self.adaptive = adaptive
         self.scheme = scheme
         self.tableau = SCHEMES[scheme]

@@ -182,5 +182,5 @@ def test_engine_choice():
     assert default[1]["solver"]["engine"] == "python"
     nonlocal_eq = make_pde(Scene.two_filaments(2.0, hydrodynamics_model="nonlocal"))
     assert run(nonlocal_eq, 1e-3, n=16, engine="auto")[1]["engine"] == "python"
-    with pytest.raises(ValueError, match="NonlocalPDE has no compiled rate"):
+    with pytest.raises(ValueError, match="Nonlocal(Ring)?PDE has no compiled rate"):
         run(nonlocal_eq, 1e-3, n=16, engine="compiled")
