@@ -2,7 +2,8 @@
 
 Every row is one scene run in both models in this one process (n = 128 by default,
 the Rosenbrock-W solver at the defaults of ``solve_scene``, after a warm-up run that
-compiles the kernels), timed by ``time.process_time`` (CPU seconds of all threads).
+compiles the kernels), timed by ``time.process_time`` (CPU seconds of all threads; the
+least of two runs, as a run may still compile a kernel variant).
 Runs are bounded by model time or by a steady-state residual, never by wall time, so
 the table is the same on a busy and an idle machine up to the noise of the timings.
 The goals are those of issue 20; the ratio is nonlocal time over local time:
@@ -82,10 +83,14 @@ CASES = {
 }
 
 
-def cpu(fn, *args):
-    start = time.process_time()
-    out = fn(*args)
-    return time.process_time() - start, out
+def cpu(fn, *args, repeats: int = 2):
+    """Least CPU time of `repeats` calls (the first may still compile a kernel)."""
+    best, out = float("inf"), None
+    for _ in range(repeats):
+        start = time.process_time()
+        out = fn(*args)
+        best = min(best, time.process_time() - start)
+    return best, out
 
 
 def main(n: int = 128, only=None) -> list[dict]:
