@@ -4,7 +4,8 @@ Every row is one scene run in both models in this one process (n = 128 by defaul
 the Rosenbrock-W solver at the defaults of ``solve_scene``, after a warm-up run that
 compiles the kernels), timed by ``time.process_time`` (CPU seconds of all threads).
 Runs are bounded by model time or by a steady-state residual, never by wall time, so
-the table is the same on a busy and an idle machine up to the noise of the timings.
+the table is the same on a busy and an idle machine up to the noise of the timings
+(BLAS runs on one thread unless the environment says otherwise).
 The goals are those of issue 20; the ratio is nonlocal time over local time:
 
 * ``pair Bu=30 full``: the symmetric pair solved in full form, straight to steady;
@@ -26,9 +27,12 @@ import argparse
 import os
 import time
 
-from bundling_pde.analysis.continuation import continue_branch
-from bundling_pde.model.scene import Repulsion, Scene
-from bundling_pde.solve.scene import solve_scene, steady_state
+for _var in ("OMP_NUM_THREADS", "OPENBLAS_NUM_THREADS", "MKL_NUM_THREADS"):
+    os.environ.setdefault(_var, "1")  # idle BLAS threads spin and count as CPU time
+
+from bundling_pde.analysis.continuation import continue_branch  # noqa: E402
+from bundling_pde.model.scene import Repulsion, Scene  # noqa: E402
+from bundling_pde.solve.scene import solve_scene, steady_state  # noqa: E402
 
 RING = Scene.ring(6, 40.0)
 REVERSED = RING.with_bundling_number([-40.0] + [40.0] * 5)
