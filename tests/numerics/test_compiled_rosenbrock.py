@@ -14,7 +14,7 @@ from bundling_pde.model.base import protocol_value
 from bundling_pde.model.factory import make_pde
 from bundling_pde.model.jacobian_kernels import blocks_to_sparse
 from bundling_pde.model.scene import Scene
-from bundling_pde.numerics.compiled_rosenbrock import band_factor, band_solve
+from bundling_pde.numerics.band_lu import band_factor, band_solve
 from bundling_pde.numerics.interrupt import StepMonitor
 from bundling_pde.solve.core import solve
 
