@@ -42,7 +42,6 @@ import numpy as np
 from scipy import sparse
 
 from .nonlocal_model import NonlocalPDE
-from .nonlocal_panels import FAR_TOLERANCE
 from .operators import clamped_free_operators
 from .ring import RingPDE, RingSymmetry, repulsion_ring_sum
 from .scene import Scene
@@ -59,25 +58,12 @@ class NonlocalRingPDE(RingSymmetry, NonlocalPDE):
         scene (:class:`~bundling_pde.model.scene.Scene`): a ring scene, taken as
             given (:func:`~bundling_pde.model.factory.make_pde` decides that
             :meth:`~bundling_pde.model.scene.Scene.ring_symmetry` is N >= 2)
-        rotlet, stokeslet (str): forms of the kernels (see
-            :class:`~bundling_pde.model.nonlocal_model.NonlocalPDE`)
-        order (int): Gauss-Legendre nodes per panel
-        max_panel (float): largest panel length in grid spacings
-        far_tol (float): error bound that sets the nodes of the far panels
+        **options: ``rotlet``, ``stokeslet``, ``order``, ``max_panel``, ``far_tol``
+            of :class:`~bundling_pde.model.nonlocal_model.NonlocalPDE`
     """
 
-    def __init__(
-        self,
-        scene: Scene,
-        *,
-        rotlet: str | None = None,
-        stokeslet: str | None = None,
-        order: int = 8,
-        max_panel: float = 4.0,
-        far_tol: float = FAR_TOLERANCE,
-    ):
-        kw = dict(rotlet=rotlet, stokeslet=stokeslet, order=order, max_panel=max_panel)
-        super().__init__(scene, far_tol=far_tol, **kw)
+    def __init__(self, scene: Scene, **options):
+        super().__init__(scene, **options)
         num = scene.num_filaments  # a ring: make_pde decided (Scene.ring_symmetry)
         self._set_ring(num)
         self._rep_amp *= repulsion_ring_sum(num, self._rep_q)  # summed over the ring
