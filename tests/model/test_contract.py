@@ -104,9 +104,12 @@ def test_bundling_numbers_set_in_place_equal_a_pde_built_at_them(kind, rng):
     np.testing.assert_allclose(
         eq.rate_array(state.data), other.rate_array(state.data), rtol=0, atol=1e-12
     )
-    dense = [m.toarray() if hasattr(m, "toarray") else np.asarray(m)
-             for m in (eq.jacobian(state.data), other.jacobian(state.data))]  # fmt: skip
-    np.testing.assert_allclose(dense[0], dense[1], rtol=0, atol=1e-12)
+    np.testing.assert_allclose(
+        as_dense(eq.jacobian(state.data)),
+        as_dense(other.jacobian(state.data)),
+        rtol=0,
+        atol=1e-12,
+    )
     if not kind.startswith("nonlocal"):  # the compiled kernels read the same table
         fast = eq.make_evolution_rate(state, "numba")
         np.testing.assert_allclose(
