@@ -331,7 +331,7 @@ def compiled_integration(solver, state, post_step_hook, dt, *, control, error):
         post_step_hook (callable): py-pde's post-step hook (the guard rails)
         dt (float): the first step
         control (tuple): the step control's (refactor ratio, hold growth,
-            probation) of :mod:`bundling_pde.numerics.rosenbrock`
+            probation, Jacobian reuse) of :mod:`bundling_pde.numerics.rosenbrock`
         error (type): the exception of a collapsed step
 
     Returns:
@@ -395,7 +395,7 @@ class CompiledIntegration:
         self.opts += (-1.0 / tab.order, float(control[0]), float(control[1]))
         self.post_step_hook = post_step_hook
         guard = self.info.get("post_step_data") is not None
-        self.flags = (bool(solver.adaptive), guard, int(solver.jacobian_reuse))
+        self.flags = (bool(solver.adaptive), guard, int(control[3]))
         self.flags += (int(control[2]),)
         self.sep_map = self._separation_map(rows) if guard else np.zeros((0, 2, rows))
         scene = solver.pde.scene  # flag below 1.5 radii; the hook decides
@@ -405,8 +405,8 @@ class CompiledIntegration:
         self.order[perm] = np.arange(size)  # old -> new
         self.fs = np.array([0.0, float(dt) if dt else 1e-6, math.nan, 0.0, 0.0])
         self.js = np.zeros(9, dtype=np.int64)
-        self.js[REUSE] = solver.jacobian_reuse
-        self.js[JAC_AGE] = solver.jacobian_reuse  # no Jacobian yet
+        self.js[REUSE] = control[3]
+        self.js[JAC_AGE] = control[3]  # no Jacobian yet
         self.y = np.empty(size)
         self.y_prev = np.empty(size)
         self.record = np.empty((CHUNK, 3))

@@ -113,12 +113,24 @@ class Tableau:
         order (int): order of the solution (the embedded one has ``order - 1``)
     """
 
-    def __init__(self, gamma, a, s, c, m, e, order):
+    def __init__(self, gamma, a, s, c, m, e, order, *, w_method: bool = True):
         self.gamma = float(gamma)
         self.a, self.s = np.asarray(a, float), np.asarray(s, float)
         self.c, self.m, self.e = (np.asarray(v, float) for v in (c, m, e))
         self.order = order
         self.stages = len(self.m)
+        self.w_method = w_method
+
+    @classmethod
+    def from_scaled(cls, gamma, a, c_couple, c, b, b_embedded, order, **kwargs):
+        r"""Transform the form of Hairer & Wanner's RODAS code (and of Julia's
+        OrdinaryDiffEq), :math:`(I/(\gamma\tau) - J) k_i = f(y + \sum a_{ij} k_j) +
+        \sum C_{ij} k_j/\tau`, :math:`y_{n+1} = y_n + \sum b_i k_i`: with :math:`k =
+        \gamma U` every coefficient is multiplied by :math:`\gamma`."""
+        gamma = float(gamma)
+        scaled = (gamma * np.asarray(v, float) for v in (a, c_couple))
+        weights = (gamma * np.asarray(v, float) for v in (b, np.subtract(b, b_embedded)))
+        return cls(gamma, *scaled, c, *weights, order, **kwargs)
 
     @classmethod
     def from_standard(cls, gamma, a, g, b, b_embedded, order) -> Tableau:
@@ -161,8 +173,101 @@ f(y_n + U_1) - 2 U_1`, :math:`y_{n+1} = y_n + \tfrac32 U_1 + \tfrac12 U_2`, with
 :math:`\gamma = 1 + 1/\sqrt2`; the embedded solution is the linearly implicit Euler
 :math:`y_n + U_1`. Second order for any :math:`W`, L-stable."""
 
-SCHEMES = {"ros2": ROS2, "ros34pw2": ROS34PW2}
-"""dict: available schemes"""
+_RODAS5P_A = [
+    [],
+    [3.0],
+    [2.849394379747939, 0.45842242204463923],
+    [-6.954028509809101, 2.489845061869568, -10.358996098473584],
+    [2.8029986275628964, 0.5072464736228206, -0.3988312541770524, -0.04721187230404641],
+    [
+        -7.502846399306121,
+        2.561846144803919,
+        -11.627539656261098,
+        -0.18268767659942256,
+        0.030198172008377946,
+    ],
+]
+_RODAS5P_C = [
+    [],
+    [-14.155112264123755],
+    [-17.97296035885952, -2.859693295451294],
+    [147.12150275711716, -1.41221402718213, 71.68940251302358],
+    [165.43517024871676, -0.4592823456491126, 42.90938336958603, -5.961986721573306],
+    [
+        24.854864614690072,
+        -3.0009227002832186,
+        47.4931110020768,
+        5.5814197821558125,
+        -0.6610691825249471,
+    ],
+    [
+        30.91273214028599,
+        -3.1208243349937974,
+        77.79954646070892,
+        34.28646028294783,
+        -19.097331116725623,
+        -28.087943162872662,
+    ],
+    [
+        37.80277123390563,
+        -3.2571969029072276,
+        112.26918849496327,
+        66.9347231244047,
+        -40.06618937091002,
+        -54.66780262877968,
+        -9.48861652309627,
+    ],
+]
+
+
+def _rodas5p() -> Tableau:
+    """Rodas5P in the transformed form: stages 7 and 8 are the solution of the
+    stage before plus its increment (stiffly accurate), the solution is stage 8's,
+    the error estimate its last increment."""
+    stages = 8
+    a = np.zeros((stages, stages))
+    for i, row in enumerate(_RODAS5P_A):
+        a[i, : len(row)] = row
+    a[6, :5], a[6, 5] = a[5, :5], 1.0
+    a[7, :6], a[7, 6] = a[6, :6], 1.0
+    c_couple = np.zeros((stages, stages))
+    for i, row in enumerate(_RODAS5P_C):
+        c_couple[i, : len(row)] = row
+    b = np.append(a[7, :7], 1.0)
+    b_embedded = np.append(a[7, :7], 0.0)
+    nodes = [0.0, 0.6358126895828704, 0.4095798393397535, 0.9769306725060716]
+    nodes += [0.4288403609558664, 1.0, 1.0, 1.0]
+    return Tableau.from_scaled(
+        0.21193756319429014, a, c_couple, nodes, b, b_embedded, 5, w_method=False
+    )
+
+
+RODAS5P = _rodas5p()
+r"""Tableau: Rodas5P of Steinebach (BIT 63, 2023; the coefficients of Julia's
+OrdinaryDiffEq): eight stages, order five with an embedded method of order four,
+L-stable and stiffly accurate. Not a W-method: its order needs the exact Jacobian
+at every step, so the solver evaluates the Jacobian at every step and factorises
+for every new step size (no reuse)."""
+
+SCHEMES = {"ros2": ROS2, "ros34pw2": ROS34PW2, "rodas5p": RODAS5P}
+"""dict: available schemes (``scheme="auto"`` chooses by tolerance, see
+:func:`choose_scheme`)"""
+
+RODAS5P_RTOL = 1e-4
+"""float: ``scheme="auto"`` takes Rodas5P at this `rtol` and below on the compiled
+engine, ROS34PW2 otherwise (see :func:`choose_scheme`)"""
+
+
+def choose_scheme(scheme: str, rtol: float, *, compiled: bool) -> str:
+    """The scheme `scheme` names: itself, or for ``"auto"`` the fifth-order Rodas5P
+    where its Jacobian and LU at every step are cheap (the compiled engine: banded,
+    compiled Jacobians) and the tolerance is tight (`rtol` <= :data:`RODAS5P_RTOL`),
+    else the third-order W-method ROS34PW2, which keeps its Jacobian and LU across
+    steps (the nonlocal models' dense Jacobians, automatic ones)."""
+    if scheme == "auto":
+        return "rodas5p" if compiled and rtol <= RODAS5P_RTOL else "ros34pw2"
+    return scheme
+
 
 ENGINES = ("auto", "compiled", "python")
 """tuple: the choices of ``RosenbrockSolver(engine=...)``"""
@@ -214,7 +319,7 @@ class RosenbrockSolver(SolverBase):
         dt_min: float = 1e-12,
         dt_max: float = math.inf,
         adaptive: bool = True,
-        scheme: str = "ros34pw2",
+        scheme: str = "auto",
         linear_solver: str = "auto",
         jacobian_reuse: int = 10,
         compiled_rate: bool = True,
@@ -232,7 +337,9 @@ class RosenbrockSolver(SolverBase):
             dt_max (float): largest step
             adaptive (bool): control the step by the error estimate; `False` takes
                 fixed steps of the `dt` given to ``solve`` (for order studies)
-            scheme (str): ``"ros34pw2"`` (third order, default) or ``"ros2"``
+            scheme (str): ``"auto"`` (default: Rodas5P at tight `rtol`, ROS34PW2
+                at loose, see :func:`choose_scheme`), ``"rodas5p"`` (fifth
+                order), ``"ros34pw2"`` (third order) or ``"ros2"``
             linear_solver (str): factorisation of :math:`I - \gamma\tau J`:
                 ``"banded"`` (LAPACK banded LU), ``"splu"`` (SuperLU), ``"dense"``
                 (LAPACK dense LU), ``"hessenberg"`` (the Hessenberg form of each
@@ -241,7 +348,8 @@ class RosenbrockSolver(SolverBase):
                 for a dense one (the nonlocal model) the dense LU (see
                 :mod:`bundling_pde.numerics.linsolve`)
             jacobian_reuse (int): most accepted steps one Jacobian serves (1: a fresh
-                Jacobian and LU at every step, the classical Rosenbrock method)
+                Jacobian and LU at every step, the classical Rosenbrock method); a
+                scheme that is not a W-method (Rodas5P) always takes 1
             compiled_rate (bool): on the numpy backend, use the PDE's compiled rate
                 kernel when it offers one
             engine (str): ``"compiled"``: the whole step loop in numba with the
@@ -262,8 +370,6 @@ class RosenbrockSolver(SolverBase):
         if not dt_min < dt_max:
             raise ValueError(f"need 0 < dt_min < dt_max, got {dt_min}, {dt_max}")
         self.jacobian = check_mode(pde, jacobian, who="RosenbrockSolver")
-        if scheme not in SCHEMES:
-            raise ValueError(f"scheme must be one of {sorted(SCHEMES)}, got {scheme!r}")
         if not (isinstance(jacobian_reuse, int) and jacobian_reuse >= 1):
             raise ValueError(
                 f"jacobian_reuse must be an integer >= 1, got {jacobian_reuse!r}"
@@ -272,9 +378,12 @@ class RosenbrockSolver(SolverBase):
         self.rtol, self.atol = rtol, atol
         self.dt_min, self.dt_max = dt_min, dt_max
         self.adaptive = adaptive
+        if scheme != "auto" and scheme not in SCHEMES:
+            raise ValueError(
+                f"scheme must be one of {['auto', *sorted(SCHEMES)]}, got {scheme!r}"
+            )
         self.scheme = scheme
-        self.tableau = SCHEMES[scheme]
-        self.order = self.tableau.order
+        self._pick_scheme(compiled=False)
         self.linear_solver = linear_solver
         self.jacobian_reuse = jacobian_reuse
         self.compiled_rate = compiled_rate
@@ -302,7 +411,8 @@ class RosenbrockSolver(SolverBase):
         )
         hook = self._make_post_step_hook(state)
         if self.engine != "python" and self.jacobian != "fd":
-            control = (REFACTOR_RATIO, HOLD_GROWTH, PROBATION)
+            self._pick_scheme(compiled=True)
+            control = (*self._window(), PROBATION, self._reuse())
             integration, why = compiled_integration(
                 self, state, hook, dt, control=control, error=SolverInstability
             )
@@ -314,11 +424,30 @@ class RosenbrockSolver(SolverBase):
         if self.engine == "compiled":
             raise ValueError("engine='compiled' needs the analytic Jacobian, not 'fd'")
         self.info["engine"] = "python"
+        self._pick_scheme(compiled=False)
         rate = self._make_rate(state)
         jac, self.info["jacobian"] = make_jacobian(self.pde, rate, state, self.jacobian)
         integration = _Integration(self, state, rate, hook, dt)
         integration.jacobian = jac
         return integration.advance
+
+    def _pick_scheme(self, *, compiled: bool) -> None:
+        """The tableau of `scheme` for the engine (see :func:`choose_scheme`)."""
+        name = choose_scheme(self.scheme, self.rtol, compiled=compiled)
+        self.tableau = SCHEMES[name]
+        self.order = self.tableau.order
+        self.info["scheme"] = name
+
+    def _window(self) -> tuple[float, float]:
+        """(refactor ratio, hold growth) of the step control: 1 for a method that
+        is not a W-method (its LU must be of the step taken)."""
+        if self.tableau.w_method:
+            return REFACTOR_RATIO, HOLD_GROWTH
+        return 1.0, 1.0
+
+    def _reuse(self) -> int:
+        """Most accepted steps a Jacobian serves: 1 unless a W-method."""
+        return self.jacobian_reuse if self.tableau.w_method else 1
 
     def _make_rate(self, state):
         """The right-hand side on raw arrays of the state's shape."""
@@ -379,7 +508,8 @@ class _Integration:
         self.tau = float(dt) if dt else 1e-6  # the next step to try
         self.jac: sparse.csc_matrix | np.ndarray | None = None
         self.jac_age = 0  # accepted steps since the Jacobian was evaluated
-        self.reuse = solver.jacobian_reuse  # steps a Jacobian may serve now
+        self.reuse = solver._reuse()  # steps a Jacobian may serve now
+        self.refactor, self.hold = solver._window()
         self.probation = 0  # accepted steps left with fresh Jacobians after a miss
         self.solve = None
         self.tau_lu = math.nan  # the step the LU was made for
@@ -400,7 +530,7 @@ class _Integration:
             self.jac_age = 0
             self.info["jacobian_evaluations"] += 1
         ratio = tau / self.tau_lu if self.tau_lu > 0 else math.inf
-        hold = 1.0 if self.factorizer.cheap_shift else REFACTOR_RATIO
+        hold = 1.0 if self.factorizer.cheap_shift else self.refactor
         if fresh or not 1 / hold <= ratio <= hold:
             self.solve = self.factorizer(self.jac, self.tab.gamma * tau)
             self.tau_lu = tau
@@ -431,14 +561,14 @@ class _Integration:
         if self.probation:
             self.probation -= 1
             if not self.probation:
-                self.reuse = self.solver.jacobian_reuse
+                self.reuse = self.solver._reuse()
         if not self.solver.adaptive:
             return
         factor = 5.0 if err == 0 else min(5.0, 0.9 * err**self.exponent)
         if tau < self.tau and factor >= 1:  # a step cut short by the interval end
             return
         factor = max(0.2, factor)
-        if 1 <= factor <= HOLD_GROWTH and tau == self.tau_lu:
+        if 1 <= factor <= self.hold and tau == self.tau_lu:
             if not self.factorizer.cheap_shift:
                 return  # not worth a new factorisation
         self.tau = min(self.solver.dt_max, tau * factor)

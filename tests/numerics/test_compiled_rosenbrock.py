@@ -24,6 +24,7 @@ THREE = Scene(bases=[(0.0, -0.5), (0.6, 0.3), (-0.4, 0.4)], bundling_number=30.0
 def run(eq, t_end, n=32, **kwargs):
     kwargs = dict(solver="rosenbrock", tracker=None, backend="numpy", **kwargs)
     kwargs.setdefault("engine", "compiled")
+    kwargs.setdefault("scheme", "ros34pw2")  # the same scheme on both engines
     res, info = eq.solve(eq.get_initial_state(n), t_end, ret_info=True, **kwargs)
     return res.data, info["solver"]
 
@@ -67,12 +68,13 @@ def test_band_lu_with_pivoting_solves_a_band_system(rng):
     np.testing.assert_allclose(dense @ x, b, atol=1e-10)
 
 
+@pytest.mark.parametrize("scheme", ["ros34pw2", "rodas5p"])
 @pytest.mark.parametrize("scene", [PAIR, THREE])
-def test_compiled_fixed_steps_equal_the_python_steps(scene):
+def test_compiled_fixed_steps_equal_the_python_steps(scene, scheme):
     """Same steps, same arithmetic: the two engines agree to round-off (the
     factorisations differ: our band LU in point-major order, LAPACK's after RCM)."""
     eq = make_pde(scene)
-    kwargs = dict(dt=5e-4, adaptive=False)
+    kwargs = dict(dt=5e-4, adaptive=False, scheme=scheme)
     ours, info = run(eq, 0.025, engine="compiled", **kwargs)
     ref, ref_info = run(eq, 0.025, engine="python", **kwargs)
     assert info["engine"] == "compiled" and ref_info["engine"] == "python"
@@ -80,12 +82,13 @@ def test_compiled_fixed_steps_equal_the_python_steps(scene):
     assert np.abs(ours - ref).max() < 1e-10 * np.abs(ref).max() < 1e-10
 
 
-def test_compiled_adaptive_run_takes_the_python_steps():
+@pytest.mark.parametrize("scheme", ["ros34pw2", "rodas5p"])
+def test_compiled_adaptive_run_takes_the_python_steps(scheme):
     eq = make_pde(THREE)
-    ours, info = run(eq, 0.2, rtol=1e-6, atol=1e-8)
-    ref, ref_info = run(eq, 0.2, rtol=1e-6, atol=1e-8, engine="python")
+    ours, info = run(eq, 0.2, rtol=1e-6, atol=1e-8, scheme=scheme)
+    ref, ref_info = run(eq, 0.2, rtol=1e-6, atol=1e-8, engine="python", scheme=scheme)
     assert info["engine"] == "compiled"
-    for key in ("steps", "steps_rejected", "jacobian_evaluations"):
+    for key in ("steps", "steps_rejected", "jacobian_evaluations", "lu_factorizations"):
         assert info[key] == ref_info[key], key
     assert np.abs(ours - ref).max() < 1e-8
 

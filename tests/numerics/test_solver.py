@@ -14,7 +14,13 @@ from bundling_pde.model.factory import make_pde
 from bundling_pde.model.operators import clamped_free_operators
 from bundling_pde.model.scene import Scene
 from bundling_pde.numerics.linsolve import ShiftedFactorizer
-from bundling_pde.numerics.rosenbrock import SolverInstability
+from bundling_pde.numerics.rosenbrock import (
+    RODAS5P,
+    RODAS5P_RTOL,
+    SCHEMES,
+    SolverInstability,
+    choose_scheme,
+)
 
 
 class BeamPDE(pde.PDEBase):
@@ -133,6 +139,78 @@ def test_w_method_order_holds_with_a_wrong_jacobian(scheme, order):
             )
             errors.append(np.abs(res.data - exact).max())
         assert order - 0.25 < slope(dts, errors) < order + 0.8, w
+
+
+def stability_function(tab, z: complex) -> complex:
+    """R(z) of a tableau for y' = lambda y, z = tau lambda, with W = J."""
+    u = np.zeros(tab.stages, complex)
+    for i in range(tab.stages):
+        rhs = z * (1 + tab.a[i, :i] @ u[:i]) + tab.s[i, :i] @ u[:i]
+        u[i] = rhs / (1 - tab.gamma * z)
+    return 1 + tab.m @ u
+
+
+@pytest.mark.parametrize("name", sorted(SCHEMES))
+def test_schemes_are_l_stable(name):
+    """|R| <= 1 on the left half-plane (sampled) and R(-inf) -> 0: every scheme damps
+    the stiff bending modes of the fourth difference in one step."""
+    tab = SCHEMES[name]
+    radii, angles = np.logspace(-2, 7, 60), np.linspace(np.pi / 2, 1.5 * np.pi, 41)
+    z = (radii[:, None] * np.exp(1j * angles)).ravel()
+    assert max(abs(stability_function(tab, v)) for v in z) <= 1 + 1e-9
+    assert abs(stability_function(tab, -1e12)) < 1e-6
+
+
+def test_rodas5p_is_fifth_order_and_needs_the_exact_jacobian():
+    """Rodas5P: order five with the exact Jacobian (the logistic equation, fixed
+    steps); not a W-method, so a wrong Jacobian costs it its order (about two), which
+    is why the solver gives it a fresh Jacobian at every step."""
+    grid = pde.CartesianGrid([[0, 1]], 4)
+    u0 = pde.ScalarField(grid, [0.1, 0.3, 0.5, 0.7])
+    exact = 1 / (1 + (1 / u0.data - 1) * np.exp(-2.0))
+    dts = [0.2, 0.1, 0.05, 0.025]
+    slopes = {}
+    for w in (1.0, 0.5):
+        errors = []
+        for dt in dts:
+            res = LogisticPDE(w).solve(
+                u0, 2.0, dt=dt, solver="rosenbrock", adaptive=False,
+                scheme="rodas5p", tracker=None, backend="numpy",
+            )  # fmt: skip
+            errors.append(np.abs(res.data - exact).max())
+        slopes[w] = slope(dts, errors)
+    assert 4.7 < slopes[1.0] < 5.5
+    assert slopes[0.5] < 3
+    assert not RODAS5P.w_method and RODAS5P.order == 5
+
+
+def test_rodas5p_takes_a_fresh_jacobian_and_lu_every_step():
+    """Adaptive Rodas5P on the beam: one Jacobian per accepted step (none reused),
+    one LU per attempt, and the error within the tolerance."""
+    err, info = solve_beam(32, 0.5, dt=1e-6, rtol=1e-7, atol=1e-7, scheme="rodas5p")
+    assert err < 1e-5
+    assert info["scheme"] == "rodas5p"
+    assert info["jacobian_evaluations"] == info["steps"]
+    assert info["lu_factorizations"] == info["steps"] + info["steps_rejected"]
+
+
+def test_auto_scheme_by_tolerance_and_engine():
+    """``scheme="auto"``: Rodas5P on the compiled engine at tight tolerance, the
+    W-method ROS34PW2 at loose tolerance and on the Python loop (whose Jacobians
+    may be dense or automatic, and costly at every step)."""
+    tight, loose = RODAS5P_RTOL, 10 * RODAS5P_RTOL
+    assert choose_scheme("auto", tight, compiled=True) == "rodas5p"
+    assert choose_scheme("auto", loose, compiled=True) == "ros34pw2"
+    assert choose_scheme("auto", tight, compiled=False) == "ros34pw2"
+    assert choose_scheme("ros2", tight, compiled=True) == "ros2"
+    eq = make_pde(Scene.two_filaments(30.0))
+    state = eq.get_initial_state(32)
+    kwargs = dict(solver="rosenbrock", tracker=None, backend="numpy", ret_info=True)
+    for engine, expected in (("auto", "rodas5p"), ("python", "ros34pw2")):
+        _, info = eq.solve(state, 0.01, engine=engine, rtol=tight, **kwargs)
+        assert info["solver"]["scheme"] == expected, engine
+    with pytest.raises(ValueError, match="scheme must be one of"):
+        eq.solve(state, 0.01, scheme="rodas4", **kwargs)
 
 
 def test_adaptive_error_follows_tolerance():
