@@ -14,11 +14,11 @@ from bundling_pde.model.factory import make_pde
 from bundling_pde.model.operators import clamped_free_operators
 from bundling_pde.model.scene import Scene
 from bundling_pde.numerics.linsolve import ShiftedFactorizer
-from bundling_pde.numerics.rosenbrock import (
+from bundling_pde.numerics.rosenbrock import SolverInstability
+from bundling_pde.numerics.tableaus import (
     RODAS5P,
     RODAS5P_RTOL,
     SCHEMES,
-    SolverInstability,
     choose_scheme,
 )
 
