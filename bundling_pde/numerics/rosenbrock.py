@@ -141,8 +141,9 @@ class RosenbrockSolver(SolverBase):
             adaptive (bool): control the step by the error estimate; `False` takes
                 fixed steps of the `dt` given to ``solve`` (for order studies)
             scheme (str): ``"auto"`` (default: Rodas5P at tight `rtol` on the
-                compiled engine, else ROS34PW2; see :mod:`~bundling_pde.numerics.tableaus`),
-                ``"rodas5p"``, ``"ros34pw2"`` or ``"ros2"``
+                compiled engine, else ROS34PW2; see
+                :mod:`~bundling_pde.numerics.tableaus`), ``"rodas5p"``,
+                ``"ros34pw2"`` or ``"ros2"``
             linear_solver (str): factorisation of :math:`I - \gamma\tau J`:
                 ``"banded"`` (LAPACK banded LU), ``"splu"`` (SuperLU), ``"dense"``
                 (LAPACK dense LU), ``"hessenberg"`` (the Hessenberg form of each
