@@ -16,13 +16,18 @@ same order, with the PDE's compiled Jacobian in point blocks
 * when a step is flagged by the compiled guard check :func:`guard_flag` (a pair
   closer than 1.5 radii, or a separation that reversed), whereupon the PDE's
   post-step hook (:mod:`bundling_pde.model.guards`) decides with its own message;
+* when it has written a new :math:`I - \gamma\tau J` into the band storage for a
+  band at least :data:`LAPACK_BANDWIDTH` wide (:data:`FACTOR`):
+  :meth:`CompiledIntegration.advance` factorises it with LAPACK's blocked ``dgbtrf``
+  (which a loop cached on disk cannot call: its address is per process) and calls
+  the loop again, which goes on with that LU;
 * on step-size collapse (:class:`~bundling_pde.numerics.rosenbrock.SolverInstability`
   with the message of ``describe_instability``), on a non-finite fixed step, and at
   the tracker time.
 
 The shifted matrix :math:`I - \gamma\tau W` is stored and factorised as a band
 matrix with partial pivoting (:mod:`bundling_pde.numerics.band_lu`, LAPACK's
-``dgbtf2``) with the
+``dgbtf2`` in numba, for narrow bands; LAPACK's ``dgbtrf`` beyond) with the
 unknowns ordered point by point (all 2N components of one arclength together): the
 fourth difference couples points at most three apart and the pair terms couple the
 components of one point, so the half-bandwidths are at most :math:`4 \cdot 2N - 2`.
@@ -48,6 +53,7 @@ from functools import cache
 import numpy as np
 from numba.extending import register_jitable
 from scipy import sparse
+from scipy.linalg import lapack
 
 from .band_lu import band_factor, band_solve, blocks_to_band, shifted_band
 from .interrupt import RunStopped
@@ -56,8 +62,13 @@ from .jit_cache import cached_jit
 CHUNK = 32
 """int: most step attempts of one call of the compiled loop"""
 
-DONE, CHUNK_END, GUARD, COLLAPSE, NON_FINITE, SINGULAR = range(6)
+DONE, CHUNK_END, GUARD, COLLAPSE, NON_FINITE, SINGULAR, FACTOR = range(7)
 """int: why the compiled loop returned"""
+
+LAPACK_BANDWIDTH = 20
+"""int: the smallest lower half-bandwidth factorised by LAPACK's ``dgbtrf`` (in
+Python, between calls of the loop) rather than by the loop's own ``dgbtf2``
+(:func:`~bundling_pde.numerics.band_lu.band_factor`); measured in docs/solvers.md"""
 
 # slots of the loop's float state `fs` and integer state `js`
 T, TAU, TAU_LU, T_PREV, TAU_TRIED = range(5)
@@ -162,8 +173,9 @@ def make_loop(kernel, jacobian_kernel):
                 _new_jacobian(js, lin)
             tau = min(fs[TAU], t_end - t)
             fs[TAU_TRIED] = tau
-            if _refactor(fs, js, tau, tab[0], lin, opts[5]):
-                return SINGULAR
+            code = _refactor(fs, js, tau, tab[0], lin, opts, flags[4])
+            if code != _NEXT:
+                return code
             stages(y, u, work, t, tau, tab, lin, rate_args)
             err, finite = _error_norm(y, u, work[2], tab, opts)
             if not (finite and math.isfinite(err)):
@@ -198,20 +210,25 @@ def _new_jacobian(js, lin):  # pragma: no cover - compiled
 
 
 @cached_jit
-def _refactor(fs, js, tau, gamma, lin, refactor):  # pragma: no cover - compiled
-    r"""Factorise :math:`I - \gamma\tau J` anew after a new Jacobian or a change of
-    the step beyond the ratio `refactor`; returns whether the matrix is singular."""
+def _refactor(fs, js, tau, gamma, lin, opts, lapack):  # pragma: no cover - compiled
+    r"""Factorise :math:`I - \gamma\tau J` anew after a new Jacobian or when
+    :math:`\tau/\tau_\text{LU}` leaves the window ``opts[5:7]`` of the scheme
+    (:func:`~bundling_pde.numerics.rosenbrock.lu_window`); returns :data:`_NEXT`,
+    :data:`SINGULAR`, or with `lapack` :data:`FACTOR` (the matrix is in `lu`, for
+    the caller to factorise and to count)."""
     jband, lu, piv, kl, ku = lin[1], lin[3], lin[4], lin[5], lin[6]
     tau_lu = fs[TAU_LU]
     ratio = tau / tau_lu if tau_lu > 0 else math.inf
-    if js[NEW_JAC] or not 1 / refactor <= ratio <= refactor:
+    if js[NEW_JAC] or not opts[5] <= ratio <= opts[6]:
         shifted_band(lu, jband, kl + ku, gamma * tau)
+        if lapack:
+            return FACTOR
         if band_factor(lu, piv, kl, ku):
-            return True
+            return SINGULAR
         fs[TAU_LU] = tau
         js[NEW_JAC] = 0
         js[LU_COUNT] += 1
-    return False
+    return _NEXT
 
 
 @cached_jit
@@ -260,7 +277,7 @@ def _conclude(
     and record the attempt (:func:`_record`, not a collapsed one); returns
     :data:`COLLAPSE`, :data:`GUARD` (an accepted step the guard check flags) or
     :data:`_NEXT`."""
-    adaptive, guard, reuse_default, probation = flags
+    adaptive, guard, reuse_default, probation = flags[:4]
     accepted = err <= 1
     if accepted:
         t = fs[T]
@@ -299,14 +316,11 @@ def _accept(fs, js, tau, err, opts, adaptive, reuse_default):  # pragma: no cove
             js[REUSE] = reuse_default
     if not adaptive:
         return
-    exponent, hold, dt_max = opts[4], opts[6], opts[3]
+    exponent, dt_max = opts[4], opts[3]
     factor = 5.0 if err == 0 else min(5.0, 0.9 * err**exponent)
     if tau < fs[TAU] and factor >= 1:
         return
-    factor = max(0.2, factor)
-    if 1 <= factor <= hold and tau == fs[TAU_LU]:
-        return
-    fs[TAU] = min(dt_max, tau * factor)
+    fs[TAU] = min(dt_max, tau * max(0.2, factor))
 
 
 @cached_jit
@@ -330,8 +344,9 @@ def compiled_integration(solver, state, post_step_hook, dt, *, control, error):
         state: the initial state
         post_step_hook (callable): py-pde's post-step hook (the guard rails)
         dt (float): the first step
-        control (tuple): the step control's (refactor ratio, hold growth,
-            probation) of :mod:`bundling_pde.numerics.rosenbrock`
+        control (tuple): the step control's (lowest and highest ratio
+            :math:`\tau/\tau_\text{LU}` that keeps the LU, probation) of
+            :mod:`bundling_pde.numerics.rosenbrock`
         error (type): the exception of a collapsed step
 
     Returns:
@@ -396,7 +411,7 @@ class CompiledIntegration:
         self.post_step_hook = post_step_hook
         guard = self.info.get("post_step_data") is not None
         self.flags = (bool(solver.adaptive), guard, int(solver.jacobian_reuse))
-        self.flags += (int(control[2]),)
+        self.flags += (int(control[2]),)  # the LAPACK flag after the band, below
         self.sep_map = self._separation_map(rows) if guard else np.zeros((0, 2, rows))
         scene = solver.pde.scene  # flag below 1.5 radii; the hook decides
         self.contact2 = (1.5 * scene.eps_a / scene.eps_h) ** 2 if guard else 0.0
@@ -411,6 +426,7 @@ class CompiledIntegration:
         self.y_prev = np.empty(size)
         self.record = np.empty((CHUNK, 3))
         self._band(sparse.csc_matrix(solver.pde.jacobian(state.data, 0.0)))
+        self.flags += (self.band[0] >= LAPACK_BANDWIDTH,)
         self.blocks = np.zeros((n, 7, rows, rows))
         self.lin = (self.blocks, self.jband, self.order, self.lu, self.piv)
         self.lin += (*self.band, self.sep_map, self.contact2)
@@ -437,6 +453,7 @@ class CompiledIntegration:
         self.lu = np.zeros_like(self.jband)
         self.piv = np.zeros(jac.shape[0], dtype=np.int64)
         self.info["bandwidth"] = (kl, ku)
+        self.info["band_lu"] = "dgbtrf" if kl >= LAPACK_BANDWIDTH else "dgbtf2"
 
     def _attempts(self, monitor) -> int:
         """Attempts of the next loop call: a step budget ends it at that step."""
@@ -459,6 +476,8 @@ class CompiledIntegration:
                     y, self.y_prev, fs, js, self.opts, self.flags, self.tab, self.lin,
                     self.rate_args, self.record, t_end, self._attempts(monitor),
                 )  # fmt: skip
+                if code == FACTOR:
+                    code = self._factor()
                 if code == GUARD:
                     self._check_guards()
                 self._report(monitor)
@@ -473,6 +492,26 @@ class CompiledIntegration:
             )
         self.info["dt"] = fs[TAU]
         return fs[T]
+
+    def _factor(self) -> int:
+        """LAPACK's ``dgbtrf`` on the matrix the loop left in the band storage, in
+        place (the C-ordered band ``lu[j, kl + ku + i - j]`` is LAPACK's Fortran
+        ``ab``), its pivots into ``piv`` (0-based: SciPy's wrapper subtracts 1);
+        the LU's step and count as the loop keeps them. Returns :data:`CHUNK_END` (the loop goes on with this LU)
+        or :data:`SINGULAR`."""
+        kl, ku = self.band
+        ab, ipiv, info = lapack.dgbtrf(self.lu.T, kl, ku, overwrite_ab=1)
+        if info > 0:
+            return SINGULAR
+        if info < 0:  # pragma: no cover - a wrong call, not a wrong matrix
+            raise ValueError(f"dgbtrf: argument {-info} is illegal")
+        if not np.shares_memory(ab, self.lu):  # pragma: no cover - f2py copied
+            self.lu[:] = ab.T
+        self.piv[:] = ipiv  # SciPy's wrapper returns them 0-based, as ours
+        self.fs[TAU_LU] = self.fs[TAU_TRIED]
+        self.js[NEW_JAC] = 0
+        self.js[LU_COUNT] += 1
+        return CHUNK_END
 
     def _check_guards(self) -> None:
         """The PDE's guard rails on the flagged step (from the state before it); the

@@ -24,13 +24,15 @@ Because a W-method may use a Jacobian that is not exact, the solver keeps the Ja
 and the LU factorisation of :math:`I - \gamma\tau_\text{LU} W` across steps
 (:class:`_Integration`): a Jacobian is evaluated again after a rejected step or once it
 has served `jacobian_reuse` steps, and the LU is redone for a new Jacobian or when the
-step differs from the factorised one by more than 20 % (in between, the stale step
-size only rescales :math:`W`, which the W-method allows; a small growth of the step is
-not taken, so as to keep the factorisation). The factorisation is banded (LAPACK) or
+ratio :math:`\tau/\tau_\text{LU}` of the step to the factorised one leaves the
+scheme's window (:func:`lu_window`, [0.5, 1.4] for ROS34PW2): in between, the stale
+step size only rescales :math:`W` to :math:`cJ`, :math:`c = \tau_\text{LU}/\tau`,
+which keeps the order of a W-method and, inside the window, its A-stability
+(:func:`w_stability`). The factorisation is banded (LAPACK) or
 sparse (SuperLU) for a sparse Jacobian, dense LU (LAPACK) or through the Hessenberg
 form for a dense one, see :mod:`bundling_pde.numerics.linsolve`. With the Hessenberg
 form a new step size costs only :math:`O(m^2)`, so there every step is factorised
-for its own step size (no 20 % hold, no declined growth). The integrator keeps its
+for its own step size (a window of 1). The integrator keeps its
 step size and its factorisation across py-pde's tracker intervals (it overrides
 ``make_stepper``), so a run at steady state takes few steps.
 
@@ -167,12 +169,59 @@ SCHEMES = {"ros2": ROS2, "ros34pw2": ROS34PW2}
 ENGINES = ("auto", "compiled", "python")
 """tuple: the choices of ``RosenbrockSolver(engine=...)``"""
 
-REFACTOR_RATIO = 1.2
-"""float: a step more than this factor away from the factorised one is refactorised"""
+ROS34PW2_LU_WINDOW = (0.5, 1.4)
+r"""(float, float): the ratios :math:`\tau/\tau_\text{LU}` for which ROS34PW2 keeps
+the LU of :math:`I - \gamma\tau_\text{LU} J` (it then sees :math:`W = cJ`,
+:math:`c = \tau_\text{LU}/\tau \in [0.71, 2]`): A-stable there, with
+:math:`|R(-\infty)| \le 0.72` (A-stable for :math:`c` in about [0.62, 2.55] only,
+see :func:`w_stability`)"""
 
-HOLD_GROWTH = 1.2
-"""float: a proposed growth of the step up to this factor is declined (the step and
-its LU are kept)"""
+ROS2_LU_WINDOW = (0.5, 2.0)
+r"""(float, float): the window of ROS2 (:math:`c \in [0.5, 2]`; A-stable for
+:math:`c` from about 0.15 up)"""
+
+DEFAULT_LU_WINDOW = (1 / 1.2, 1.2)
+"""(float, float): the window of a W-method without its own ``lu_window``"""
+
+ROS34PW2.lu_window = ROS34PW2_LU_WINDOW
+ROS2.lu_window = ROS2_LU_WINDOW
+
+
+def lu_window(tableau) -> tuple[float, float]:
+    r"""The lowest and highest ratio :math:`\tau/\tau_\text{LU}` of a step to the
+    factorised one for which a scheme keeps its LU: the tableau's ``lu_window``
+    (:data:`DEFAULT_LU_WINDOW` if it has none), exactly 1 for a method that is not
+    a W-method (``tableau.w_method`` false: its order needs :math:`W = J`)."""
+    if not getattr(tableau, "w_method", True):
+        return (1.0, 1.0)
+    low, high = getattr(tableau, "lu_window", DEFAULT_LU_WINDOW)
+    return (float(low), float(high))
+
+
+def w_stability(tableau, c: float, z) -> np.ndarray:
+    r"""The stability function :math:`R(z)` of a scheme that factorises
+    :math:`I - \gamma\tau_\text{LU} J` for the step :math:`\tau`, on
+    :math:`y' = \lambda y` (:math:`z = \tau\lambda`, :math:`W = c J`,
+    :math:`c = \tau_\text{LU}/\tau`):
+
+    .. math::
+        (1 - \gamma c z)\,U_i = z\Big(1 + \sum_{j<i} a_{ij} U_j\Big)
+            + \sum_{j<i} s_{ij} U_j, \qquad R = 1 + \sum_i m_i U_i.
+
+    Args:
+        tableau (:class:`Tableau`): the scheme
+        c (float): the ratio of the factorised step to the step
+        z (array): points of the complex plane
+
+    Returns:
+        :class:`numpy.ndarray`: :math:`R(z)`"""
+    z = np.asarray(z, dtype=complex)
+    stages: list[np.ndarray] = []
+    for i in range(tableau.stages):
+        rhs = z * (1 + sum(tableau.a[i, j] * stages[j] for j in range(i)))
+        rhs = rhs + sum(tableau.s[i, j] * stages[j] for j in range(i))
+        stages.append(rhs / (1 - tableau.gamma * c * z))
+    return 1 + sum(m * u for m, u in zip(tableau.m, stages, strict=True))
 
 
 PROBATION = 20
@@ -302,7 +351,7 @@ class RosenbrockSolver(SolverBase):
         )
         hook = self._make_post_step_hook(state)
         if self.engine != "python" and self.jacobian != "fd":
-            control = (REFACTOR_RATIO, HOLD_GROWTH, PROBATION)
+            control = (*lu_window(self.tableau), PROBATION)
             integration, why = compiled_integration(
                 self, state, hook, dt, control=control, error=SolverInstability
             )
@@ -373,6 +422,8 @@ class _Integration:
         self._rate = rate
         self.post_step_hook = post_step_hook
         self.factorizer = ShiftedFactorizer(method=solver.linear_solver)
+        cheap = self.factorizer.cheap_shift  # a new step costs no new LU
+        self.window = (1.0, 1.0) if cheap else lu_window(self.tab)
         self.jacobian = getattr(
             solver.pde, "jacobian", None
         )  # the caller may set another
@@ -391,8 +442,8 @@ class _Integration:
 
     def factorization(self, y: np.ndarray, t: float, tau: float):
         """``solve`` for :math:`I - \\gamma\\tau_{LU} W`: the kept one when the
-        Jacobian may still serve and `tau` is within :data:`REFACTOR_RATIO` of the
-        factorised step (equal to it when a new shift is cheap, the Hessenberg
+        Jacobian may still serve and ``tau / tau_LU`` lies in the scheme's
+        :func:`lu_window` (equals 1 when a new shift is cheap, the Hessenberg
         form), else a new Jacobian and/or LU."""
         fresh = self.jac is None or self.jac_age >= self.reuse
         if fresh:
@@ -400,8 +451,8 @@ class _Integration:
             self.jac_age = 0
             self.info["jacobian_evaluations"] += 1
         ratio = tau / self.tau_lu if self.tau_lu > 0 else math.inf
-        hold = 1.0 if self.factorizer.cheap_shift else REFACTOR_RATIO
-        if fresh or not 1 / hold <= ratio <= hold:
+        low, high = self.window
+        if fresh or not low <= ratio <= high:
             self.solve = self.factorizer(self.jac, self.tab.gamma * tau)
             self.tau_lu = tau
             self.info["lu_factorizations"] += 1
@@ -424,7 +475,8 @@ class _Integration:
         return y_new, math.sqrt(float(np.dot(err, err)) / self.size)
 
     def accept(self, tau: float, err: float) -> None:
-        """Count the step and propose the next one; small growth keeps the LU."""
+        """Count the step and propose the next one (which keeps the LU while it
+        stays in the scheme's :func:`lu_window`)."""
         self.info["steps"] += 1
         self.info["dt_statistics"].add(tau)
         self.jac_age += 1
@@ -437,11 +489,7 @@ class _Integration:
         factor = 5.0 if err == 0 else min(5.0, 0.9 * err**self.exponent)
         if tau < self.tau and factor >= 1:  # a step cut short by the interval end
             return
-        factor = max(0.2, factor)
-        if 1 <= factor <= HOLD_GROWTH and tau == self.tau_lu:
-            if not self.factorizer.cheap_shift:
-                return  # not worth a new factorisation
-        self.tau = min(self.solver.dt_max, tau * factor)
+        self.tau = min(self.solver.dt_max, tau * max(0.2, factor))
 
     def reject(self, y, t: float, tau: float, err: float) -> None:
         """Shrink the step; a Jacobian older than this step is evaluated anew."""
