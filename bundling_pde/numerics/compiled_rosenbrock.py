@@ -20,7 +20,9 @@ same order, with the PDE's compiled Jacobian in point blocks
   band at least :data:`LAPACK_BANDWIDTH` wide (:data:`FACTOR`):
   :meth:`CompiledIntegration.advance` factorises it with LAPACK's blocked ``dgbtrf``
   (which a loop cached on disk cannot call: its address is per process) and calls
-  the loop again, which goes on with that LU;
+  the loop again, which goes on with that LU (on one BLAS thread: OpenBLAS's
+  threads on the small blocks of a band LU cost up to a hundred times the work on a
+  shared machine, see docs/solvers.md);
 * on step-size collapse (:class:`~bundling_pde.numerics.rosenbrock.SolverInstability`
   with the message of ``describe_instability``), on a non-finite fixed step, and at
   the tracker time.
@@ -48,12 +50,14 @@ run of its model.
 from __future__ import annotations
 
 import math
+from contextlib import nullcontext
 from functools import cache
 
 import numpy as np
 from numba.extending import register_jitable
 from scipy import sparse
 from scipy.linalg import lapack
+from threadpoolctl import ThreadpoolController
 
 from .band_lu import band_factor, band_solve, blocks_to_band, shifted_band
 from .interrupt import RunStopped
@@ -65,7 +69,7 @@ CHUNK = 32
 DONE, CHUNK_END, GUARD, COLLAPSE, NON_FINITE, SINGULAR, FACTOR = range(7)
 """int: why the compiled loop returned"""
 
-LAPACK_BANDWIDTH = 20
+LAPACK_BANDWIDTH = 30
 """int: the smallest lower half-bandwidth factorised by LAPACK's ``dgbtrf`` (in
 Python, between calls of the loop) rather than by the loop's own ``dgbtf2``
 (:func:`~bundling_pde.numerics.band_lu.band_factor`); measured in docs/solvers.md"""
@@ -336,6 +340,17 @@ def _reject(fs, js, tau, err, exponent, probation):  # pragma: no cover - compil
         js[PROBATION_LEFT] = probation
 
 
+@cache
+def _blas_controller() -> ThreadpoolController:
+    """The BLAS libraries of this process (found once)."""
+    return ThreadpoolController()
+
+
+def _one_blas_thread():
+    """A context that runs BLAS and LAPACK on one thread (restored on exit)."""
+    return _blas_controller().limit(limits=1, user_api="blas")
+
+
 def compiled_integration(solver, state, post_step_hook, dt, *, control, error):
     """The compiled engine of `solver` on `state`, or the reason it cannot run.
 
@@ -465,25 +480,13 @@ class CompiledIntegration:
 
     def advance(self, field, t_start: float, t_end: float) -> float:
         """Integrate `field` in place from `t_start` to `t_end`; returns the time."""
-        y, fs, js = self.y, self.fs, self.js
+        y, fs = self.y, self.fs
         y[:] = np.asarray(field.data, dtype=float).ravel()
         fs[T] = t_start
-        monitor = self.solver.step_monitor
+        threads = _one_blas_thread() if self.flags[4] else nullcontext()
         try:
-            while True:
-                js[RECORDS] = 0
-                code = self.loop(
-                    y, self.y_prev, fs, js, self.opts, self.flags, self.tab, self.lin,
-                    self.rate_args, self.record, t_end, self._attempts(monitor),
-                )  # fmt: skip
-                if code == FACTOR:
-                    code = self._factor()
-                if code == GUARD:
-                    self._check_guards()
-                self._report(monitor)
-                if code == DONE:
-                    break
-                self._raise_for(code)
+            with threads:
+                self._run(t_end)
         finally:
             field.data[:] = y.reshape(self.shape)
         if self.flags[1]:
@@ -492,6 +495,26 @@ class CompiledIntegration:
             )
         self.info["dt"] = fs[TAU]
         return fs[T]
+
+    def _run(self, t_end: float) -> None:
+        """Calls of the loop up to `t_end`, with the monitor, the guard rails and
+        LAPACK's factorisations between them."""
+        y, fs, js = self.y, self.fs, self.js
+        monitor = self.solver.step_monitor
+        while True:
+            js[RECORDS] = 0
+            code = self.loop(
+                y, self.y_prev, fs, js, self.opts, self.flags, self.tab, self.lin,
+                self.rate_args, self.record, t_end, self._attempts(monitor),
+            )  # fmt: skip
+            if code == FACTOR:
+                code = self._factor()
+            if code == GUARD:
+                self._check_guards()
+            self._report(monitor)
+            if code == DONE:
+                return
+            self._raise_for(code)
 
     def _factor(self) -> int:
         """LAPACK's ``dgbtrf`` on the matrix the loop left in the band storage, in
