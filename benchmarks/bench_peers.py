@@ -350,8 +350,11 @@ def table(results: list[dict]) -> str:
 
 def step_cost(counts=(2, 4, 8, 16), t_end=0.1, rtol=1e-4) -> None:
     """Our wall time per step attempt against the number of filaments (random bases,
-    Bu 10, n = 128), for each engine and factorisation, and the fitted exponent."""
-    print(f"\ncost per step attempt, ours, to t = {t_end}, rtol {rtol:g}:")
+    Bu 10, n = 128), for each engine and factorisation, the LU factorisations per
+    attempt and the fitted exponent of the cost."""
+    from budget import load
+
+    print(f"\ncost per step attempt, ours, to t = {t_end}, rtol {rtol:g}; {load()}:")
     for engine, method in (
         ("compiled", "auto"),
         ("python", "auto"),
@@ -369,15 +372,19 @@ def step_cost(counts=(2, 4, 8, 16), t_end=0.1, rtol=1e-4) -> None:
             start = time.perf_counter()
             _, info = eq.solve(state, t_end, ret_info=True, **kwargs)
             wall = time.perf_counter() - start
-            steps = info["solver"]["steps"] + info["solver"]["steps_rejected"]
+            solver = info["solver"]
+            steps = solver["steps"] + solver["steps_rejected"]
             costs.append(wall / steps)
+            lu = solver["lu_factorizations"]
+            band = f", {solver['band_lu']}" if "band_lu" in solver else ""
             print(
                 f"  {engine:8s} {method:6s} N = {count:2d}: {steps:4d} attempts, "
+                f"{lu:4d} LUs ({lu / steps:.2f} per attempt), "
                 f"{1e3 * wall / steps:7.2f} ms per attempt "
-                f"({info['solver']['linear_solver']})"
+                f"({solver['linear_solver']}{band})"
             )
         fit = np.polyfit(np.log(counts), np.log(costs), 1)[0]
-        print(f"  {engine:8s} {method:6s} cost per attempt ~ N^{fit:.2f}")
+        print(f"  {engine:8s} {method:6s} cost per attempt ~ N^{fit:.2f}; {load()}")
 
 
 def main(

@@ -87,19 +87,21 @@ def band_solve(lu, piv, kl, ku, b):  # pragma: no cover - compiled
 def blocks_to_band(blocks, jband, kl, ku):  # pragma: no cover - compiled
     """The point blocks (n, 7, R, R) of a Jacobian (see
     :mod:`bundling_pde.model.jacobian_kernels`) into the band storage of
-    :func:`band_factor` for the point-major order (unknown i R + r)."""
+    :func:`band_factor` for the point-major order (unknown i R + r). Every call
+    writes the same slots (the rest of `jband` keeps its zeros), each column of the
+    band in order of its rows."""
     n, _, rows, _ = blocks.shape
     kv = kl + ku
-    jband[:] = 0.0
     for i in range(n):
         for k in range(7):
             j = i + k - 3
             if 0 <= j < n:
-                for r in range(rows):
-                    for q in range(rows):
+                for q in range(rows):
+                    col = jband[j * rows + q]
+                    for r in range(rows):
                         d = (i - j) * rows + r - q
                         if -ku <= d <= kl:
-                            jband[j * rows + q, kv + d] = blocks[i, k, r, q]
+                            col[kv + d] = blocks[i, k, r, q]
 
 
 @cached_jit

@@ -422,8 +422,7 @@ class _Integration:
         self._rate = rate
         self.post_step_hook = post_step_hook
         self.factorizer = ShiftedFactorizer(method=solver.linear_solver)
-        cheap = self.factorizer.cheap_shift  # a new step costs no new LU
-        self.window = (1.0, 1.0) if cheap else lu_window(self.tab)
+        self.window = lu_window(self.tab)
         self.jacobian = getattr(
             solver.pde, "jacobian", None
         )  # the caller may set another
@@ -451,7 +450,8 @@ class _Integration:
             self.jac_age = 0
             self.info["jacobian_evaluations"] += 1
         ratio = tau / self.tau_lu if self.tau_lu > 0 else math.inf
-        low, high = self.window
+        cheap = self.factorizer.cheap_shift  # a new step costs no new LU
+        low, high = (1.0, 1.0) if cheap else self.window
         if fresh or not low <= ratio <= high:
             self.solve = self.factorizer(self.jac, self.tab.gamma * tau)
             self.tau_lu = tau
