@@ -29,13 +29,15 @@ W-methods) keeps the Jacobian
 and the LU factorisation of :math:`I - \gamma\tau_\text{LU} W` across steps
 (:class:`_Integration`): a Jacobian is evaluated again after a rejected step or once it
 has served `jacobian_reuse` steps, and the LU is redone for a new Jacobian or when the
-step differs from the factorised one by more than 20 % (in between, the stale step
-size only rescales :math:`W`, which the W-method allows; a small growth of the step is
-not taken, so as to keep the factorisation). The factorisation is banded (LAPACK) or
+ratio :math:`\tau/\tau_\text{LU}` of the step to the factorised one leaves the
+scheme's window (:func:`~bundling_pde.numerics.tableaus.lu_window`, [0.5, 1.4] for ROS34PW2): in between, the stale
+step size only rescales :math:`W` to :math:`cJ`, :math:`c = \tau_\text{LU}/\tau`,
+which keeps the order of a W-method and, inside the window, its A-stability
+(:func:`~bundling_pde.numerics.tableaus.w_stability`). The factorisation is banded (LAPACK) or
 sparse (SuperLU) for a sparse Jacobian, dense LU (LAPACK) or through the Hessenberg
 form for a dense one, see :mod:`bundling_pde.numerics.linsolve`. With the Hessenberg
 form a new step size costs only :math:`O(m^2)`, so there every step is factorised
-for its own step size (no 20 % hold, no declined growth). The integrator keeps its
+for its own step size (a window of 1). The integrator keeps its
 step size and its factorisation across py-pde's tracker intervals (it overrides
 ``make_stepper``), so a run at steady state takes few steps.
 
@@ -69,19 +71,11 @@ from .autojac import check_mode, make_jacobian
 from .compiled_rosenbrock import compiled_integration
 from .interrupt import RunStopped
 from .linsolve import ShiftedFactorizer, as_matrix
-from .tableaus import SCHEMES, check_scheme, choose_scheme
+from .tableaus import SCHEMES, check_scheme, choose_scheme, lu_window
 from .validate import positive
 
 ENGINES = ("auto", "compiled", "python")
 """tuple: the choices of ``RosenbrockSolver(engine=...)``"""
-
-REFACTOR_RATIO = 1.2
-"""float: a step more than this factor away from the factorised one is refactorised"""
-
-HOLD_GROWTH = 1.2
-"""float: a proposed growth of the step up to this factor is declined (the step and
-its LU are kept)"""
-
 
 PROBATION = 20
 """int: accepted steps with a fresh Jacobian at every step after a step with a kept
@@ -140,10 +134,8 @@ class RosenbrockSolver(SolverBase):
             dt_max (float): largest step
             adaptive (bool): control the step by the error estimate; `False` takes
                 fixed steps of the `dt` given to ``solve`` (for order studies)
-            scheme (str): ``"auto"`` (default: Rodas5P at tight `rtol` on the
-                compiled engine, else ROS34PW2; see
-                :mod:`~bundling_pde.numerics.tableaus`), ``"rodas5p"``,
-                ``"ros34pw2"`` or ``"ros2"``
+            scheme (str): ``"rodas5p"``, ``"ros34pw2"``, ``"ros2"`` or ``"auto"``
+                (default, :func:`~bundling_pde.numerics.tableaus.choose_scheme`)
             linear_solver (str): factorisation of :math:`I - \gamma\tau J`:
                 ``"banded"`` (LAPACK banded LU), ``"splu"`` (SuperLU), ``"dense"``
                 (LAPACK dense LU), ``"hessenberg"`` (the Hessenberg form of each
@@ -212,7 +204,7 @@ class RosenbrockSolver(SolverBase):
         hook = self._make_post_step_hook(state)
         if self.engine != "python" and self.jacobian != "fd":
             self._pick_scheme(compiled=True)
-            control = (*self._window(), PROBATION, self._reuse())
+            control = (*lu_window(self.tableau), PROBATION, self._reuse())
             integration, why = compiled_integration(
                 self, state, hook, dt, control=control, error=SolverInstability
             )
@@ -238,13 +230,6 @@ class RosenbrockSolver(SolverBase):
         self.tableau = SCHEMES[name]
         self.order = self.tableau.order
         self.info["scheme"] = name
-
-    def _window(self) -> tuple[float, float]:
-        """(refactor ratio, hold growth) of the step control: 1 for a method that
-        is not a W-method (its LU must be of the step taken)."""
-        if self.tableau.w_method:
-            return REFACTOR_RATIO, HOLD_GROWTH
-        return 1.0, 1.0
 
     def _reuse(self) -> int:
         """Most accepted steps a Jacobian serves: 1 unless a W-method."""
@@ -303,6 +288,7 @@ class _Integration:
         self._rate = rate
         self.post_step_hook = post_step_hook
         self.factorizer = ShiftedFactorizer(method=solver.linear_solver)
+        self.window = lu_window(self.tab)
         self.jacobian = getattr(
             solver.pde, "jacobian", None
         )  # the caller may set another
@@ -310,7 +296,6 @@ class _Integration:
         self.jac: sparse.csc_matrix | np.ndarray | None = None
         self.jac_age = 0  # accepted steps since the Jacobian was evaluated
         self.reuse = solver._reuse()  # steps a Jacobian may serve now
-        self.refactor, self.hold = solver._window()
         self.probation = 0  # accepted steps left with fresh Jacobians after a miss
         self.solve = None
         self.tau_lu = math.nan  # the step the LU was made for
@@ -322,8 +307,8 @@ class _Integration:
 
     def factorization(self, y: np.ndarray, t: float, tau: float):
         """``solve`` for :math:`I - \\gamma\\tau_{LU} W`: the kept one when the
-        Jacobian may still serve and `tau` is within :data:`REFACTOR_RATIO` of the
-        factorised step (equal to it when a new shift is cheap, the Hessenberg
+        Jacobian may still serve and ``tau / tau_LU`` lies in the scheme's
+        :func:`~bundling_pde.numerics.tableaus.lu_window` (equals 1 when a new shift is cheap, the Hessenberg
         form), else a new Jacobian and/or LU."""
         fresh = self.jac is None or self.jac_age >= self.reuse
         if fresh:
@@ -331,8 +316,9 @@ class _Integration:
             self.jac_age = 0
             self.info["jacobian_evaluations"] += 1
         ratio = tau / self.tau_lu if self.tau_lu > 0 else math.inf
-        hold = 1.0 if self.factorizer.cheap_shift else self.refactor
-        if fresh or not 1 / hold <= ratio <= hold:
+        cheap = self.factorizer.cheap_shift  # a new step costs no new LU
+        low, high = (1.0, 1.0) if cheap else self.window
+        if fresh or not low <= ratio <= high:
             self.solve = self.factorizer(self.jac, self.tab.gamma * tau)
             self.tau_lu = tau
             self.info["lu_factorizations"] += 1
@@ -355,7 +341,8 @@ class _Integration:
         return y_new, math.sqrt(float(np.dot(err, err)) / self.size)
 
     def accept(self, tau: float, err: float) -> None:
-        """Count the step and propose the next one; small growth keeps the LU."""
+        """Count the step and propose the next one (which keeps the LU while it
+        stays in the scheme's :func:`~bundling_pde.numerics.tableaus.lu_window`)."""
         self.info["steps"] += 1
         self.info["dt_statistics"].add(tau)
         self.jac_age += 1
@@ -368,11 +355,7 @@ class _Integration:
         factor = 5.0 if err == 0 else min(5.0, 0.9 * err**self.exponent)
         if tau < self.tau and factor >= 1:  # a step cut short by the interval end
             return
-        factor = max(0.2, factor)
-        if 1 <= factor <= self.hold and tau == self.tau_lu:
-            if not self.factorizer.cheap_shift:
-                return  # not worth a new factorisation
-        self.tau = min(self.solver.dt_max, tau * factor)
+        self.tau = min(self.solver.dt_max, tau * max(0.2, factor))
 
     def reject(self, y, t: float, tau: float, err: float) -> None:
         """Shrink the step; a Jacobian older than this step is evaluated anew."""

@@ -16,6 +16,8 @@ with the error estimate :math:`\sum_i e_i U_i`, and the choice of ``scheme="auto
    ROS34PW2
    RODAS5P
    check_scheme
+   lu_window
+   w_stability
    choose_scheme
 """
 
@@ -237,3 +239,58 @@ def choose_scheme(scheme: str, rtol: float, *, compiled: bool) -> str:
     if scheme == "auto":
         return "rodas5p" if compiled and rtol <= RODAS5P_RTOL else "ros34pw2"
     return scheme
+
+
+ROS34PW2_LU_WINDOW = (0.5, 1.4)
+r"""(float, float): the ratios :math:`\tau/\tau_\text{LU}` for which ROS34PW2 keeps
+the LU of :math:`I - \gamma\tau_\text{LU} J` (it then sees :math:`W = cJ`,
+:math:`c = \tau_\text{LU}/\tau \in [0.71, 2]`): A-stable there, with
+:math:`|R(-\infty)| \le 0.72` (A-stable for :math:`c` in about [0.62, 2.55] only,
+see :func:`w_stability`)"""
+
+ROS2_LU_WINDOW = (0.5, 2.0)
+r"""(float, float): the window of ROS2 (:math:`c \in [0.5, 2]`; A-stable for
+:math:`c` from about 0.15 up)"""
+
+DEFAULT_LU_WINDOW = (1 / 1.2, 1.2)
+"""(float, float): the window of a W-method without its own ``lu_window``"""
+
+ROS34PW2.lu_window = ROS34PW2_LU_WINDOW
+ROS2.lu_window = ROS2_LU_WINDOW
+
+
+def lu_window(tableau) -> tuple[float, float]:
+    r"""The lowest and highest ratio :math:`\tau/\tau_\text{LU}` of a step to the
+    factorised one for which a scheme keeps its LU: the tableau's ``lu_window``
+    (:data:`DEFAULT_LU_WINDOW` if it has none), exactly 1 for a method that is not
+    a W-method (``tableau.w_method`` false: its order needs :math:`W = J`)."""
+    if not getattr(tableau, "w_method", True):
+        return (1.0, 1.0)
+    low, high = getattr(tableau, "lu_window", DEFAULT_LU_WINDOW)
+    return (float(low), float(high))
+
+
+def w_stability(tableau, c: float, z) -> np.ndarray:
+    r"""The stability function :math:`R(z)` of a scheme that factorises
+    :math:`I - \gamma\tau_\text{LU} J` for the step :math:`\tau`, on
+    :math:`y' = \lambda y` (:math:`z = \tau\lambda`, :math:`W = c J`,
+    :math:`c = \tau_\text{LU}/\tau`):
+
+    .. math::
+        (1 - \gamma c z)\,U_i = z\Big(1 + \sum_{j<i} a_{ij} U_j\Big)
+            + \sum_{j<i} s_{ij} U_j, \qquad R = 1 + \sum_i m_i U_i.
+
+    Args:
+        tableau (:class:`Tableau`): the scheme
+        c (float): the ratio of the factorised step to the step
+        z (array): points of the complex plane
+
+    Returns:
+        :class:`numpy.ndarray`: :math:`R(z)`"""
+    z = np.asarray(z, dtype=complex)
+    stages: list[np.ndarray] = []
+    for i in range(tableau.stages):
+        rhs = z * (1 + sum(tableau.a[i, j] * stages[j] for j in range(i)))
+        rhs = rhs + sum(tableau.s[i, j] * stages[j] for j in range(i))
+        stages.append(rhs / (1 - tableau.gamma * c * z))
+    return 1 + sum(m * u for m, u in zip(tableau.m, stages, strict=True))
