@@ -44,7 +44,7 @@ def best(work, repeats: int) -> float:
 
 
 def per_factorisation(counts=(1, 2, 3, 4, 8, 16)) -> None:
-    """Item 1 of the module docstring."""
+    """Part 1 of the module docstring."""
     rng = np.random.default_rng(0)
     print("per factorisation (ms, best of a few):")
     print("  N   kl      m  dgbtf2 (numba)  dgbtrf 1 thread  dgbtrf threads")
@@ -74,7 +74,7 @@ def per_factorisation(counts=(1, 2, 3, 4, 8, 16)) -> None:
 
 
 def per_step(counts=(1, 2, 3, 4), t_end=0.02, dt=2e-4) -> None:
-    """Item 2 of the module docstring."""
+    """Part 2 of the module docstring."""
     print("compiled engine, a Jacobian and an LU per step (ms per step):")
     print("  N   kl  dgbtf2 (numba)  dgbtrf")
     rules = (10**9, 0)  # LAPACK_BANDWIDTH: never, always

@@ -55,7 +55,7 @@ def test_ros34pw2_is_unstable_just_beyond_its_a_stable_range():
     window [0.5, 1.4] keeps a margin on both sides and is no formality."""
     assert sup_abs_r(ROS34PW2, 0.62) <= 1 + 1e-12 < sup_abs_r(ROS34PW2, 0.61)
     assert sup_abs_r(ROS34PW2, 2.55) <= 1 + 1e-12 < sup_abs_r(ROS34PW2, 2.6)
-    assert abs(w_stability(ROS34PW2, 0.6, -1e14)) > 1.3  # the lead's 1.33
+    assert abs(w_stability(ROS34PW2, 0.6, -1e14)) > 1.3  # |R(-inf)| = 1.33
     assert abs(w_stability(ROS34PW2, 1.0, -1e14)) < 1e-12  # L-stable for W = J
 
 
