@@ -7,7 +7,7 @@ DOCS_STAMP := $(VENV)/.docs-installed
 # the compiled kernels of the first runs, in the disk cache (numerics/jit_cache.py):
 # compiled again whenever the compiled code's sources change
 KERNELS := $(VENV)/.kernels-cached
-KERNEL_SOURCES := $(wildcard bundling_pde/model/*.py bundling_pde/numerics/*.py)
+KERNEL_SOURCES := $(wildcard bundling_pde/model/*.py bundling_pde/numerics/*.py) bundling_pde/solve/warmup.py
 
 .PHONY: demo test docs lint bench clean
 
@@ -18,7 +18,8 @@ $(STAMP): pyproject.toml
 	touch $(STAMP)
 
 $(KERNELS): $(STAMP) $(KERNEL_SOURCES)
-	@echo "compiling kernels, once (a minute or two of CPU time; later runs load them from the disk cache)"
+	@echo "compiling kernels, once (two or three minutes of CPU time; later runs load them from the disk cache)"
+	$(BIN)/python -m bundling_pde.solve.warmup  # the compiled engine's step loops
 	$(BIN)/bundling-pde steady scenes/two_filaments.toml --error > /dev/null
 	$(BIN)/bundling-pde steady scenes/two_filaments_nonlocal.toml --grid-points 32 > /dev/null
 	touch $(KERNELS)

@@ -337,13 +337,17 @@ def compiled_integration(solver, state, post_step_hook, dt, *, control, error):
     Returns:
         (:class:`CompiledIntegration` or None, str): the engine, or None and why:
         it needs the numpy backend, the compiled rate (``compiled_rate=True``), the
-        banded factorisation (not ``linear_solver="splu"``) and a PDE with a
-        compiled rate kernel (the local models)."""
+        banded factorisation (``linear_solver`` ``"auto"`` or ``"banded"``, not
+        ``"splu"``, ``"dense"`` or ``"hessenberg"``) and a PDE with a compiled rate
+        kernel (the local models)."""
     pde = solver.pde
     if solver.backend.name != "numpy" or not solver.compiled_rate:
         return None, "it needs the numpy backend and compiled_rate=True"
-    if solver.linear_solver == "splu":
-        return None, "it factorises banded matrices, not with linear_solver='splu'"
+    if solver.linear_solver not in ("auto", "banded"):
+        return None, (
+            "it factorises banded matrices, not with "
+            f"linear_solver={solver.linear_solver!r}"
+        )
     if not _kernels_are_the_model(type(pde)):
         return None, f"{type(pde).__name__} has no compiled rate and Jacobian"
     try:

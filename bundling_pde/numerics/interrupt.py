@@ -203,11 +203,13 @@ class StepMonitor:
 
         The pace is measured from the end of the first step (which includes
         compiling any kernel not in the disk cache) and only once two more steps
-        are done: before that, a run that compiled says so once and none predicts.
+        are done over a tenth of `notice_after` of wall time at least (the compiled
+        engine reports its attempts in chunks, at once after each): before that, a
+        run that compiled says so once and none predicts.
         """
         since, t_from, steps_from = self._pace_from
         steps = self.steps - steps_from
-        if steps < 2:
+        if steps < 2 or now - since < 0.1 * self.notice_after:
             note = compile_note(self._compiled_before)
             if note is not None and not self._compile_noted:
                 self._compile_noted = True

@@ -218,7 +218,7 @@ class RosenbrockSolver(SolverBase):
         linear_solver: str = "auto",
         jacobian_reuse: int = 10,
         compiled_rate: bool = True,
-        engine: str = "python",
+        engine: str = "auto",
         step_monitor: Callable[[float, float], str | None] | None = None,
         jacobian: str = "auto",
     ):
@@ -244,10 +244,13 @@ class RosenbrockSolver(SolverBase):
                 Jacobian and LU at every step, the classical Rosenbrock method)
             compiled_rate (bool): on the numpy backend, use the PDE's compiled rate
                 kernel when it offers one
-            engine (str): ``"compiled"``: the whole step loop in numba with the
-                PDE's rate kernel (:mod:`bundling_pde.numerics.compiled_rosenbrock`,
-                the local models on the numpy backend); ``"python"`` (default):
-                the loop of this module; ``"auto"``: compiled where it can run
+            engine (str): ``"auto"`` (default): compiled where it can run, else
+                the Python loop; ``"compiled"``: the whole step loop in numba with
+                the PDE's rate kernel (:mod:`bundling_pde.numerics.compiled_rosenbrock`:
+                the local models on the numpy backend with their analytic Jacobian,
+                not with ``linear_solver="splu"``); ``"python"``: the loop of this
+                module (any PDE, every linear solver); ``info["engine"]`` says which
+                ran
             step_monitor (callable): ``step_monitor(t, dt)``, called after every
                 step attempt; when it returns a reason (not `None`) the run ends
                 at that step with :class:`~bundling_pde.numerics.interrupt.RunStopped`

@@ -167,20 +167,29 @@ def test_crossing_in_a_fixed_step_gives_the_guard_message():
 
 
 def test_engine_choice():
-    """auto: compiled for the local models, Python for the nonlocal one (and by
-    default); a bad
-    engine, or compiled where it cannot run, is refused with the reason."""
+    """auto (the default): compiled for the local models on the numpy backend with
+    the banded factorisation, Python for the nonlocal one, for another factorisation
+    and on py-pde's numba backend; a bad engine, or compiled where it cannot run, is
+    refused with the reason."""
     eq = make_pde(PAIR)
     with pytest.raises(ValueError, match="engine must be one of"):
         run(eq, 0.01, engine="numba")
-    with pytest.raises(ValueError, match="engine='compiled' cannot run here"):
-        run(eq, 0.01, engine="compiled", linear_solver="splu")
+    for method in ("splu", "dense", "hessenberg"):
+        with pytest.raises(ValueError, match=f"not with linear_solver='{method}'"):
+            run(eq, 0.01, engine="compiled", linear_solver=method)
+        info = run(eq, 1e-3, engine="auto", linear_solver=method)[1]
+        assert info["engine"] == "python" and info["linear_solver"] == method
     assert run(eq, 1e-3, engine="auto")[1]["engine"] == "compiled"
-    assert run(eq, 1e-3, engine="python")[1]["engine"] == "python"
-    default = eq.solve(
-        eq.get_initial_state(32), 1e-3, solver="rosenbrock", ret_info=True
+    assert run(eq, 1e-3, engine="auto", linear_solver="banded")[1]["engine"] == (
+        "compiled"
     )
-    assert default[1]["solver"]["engine"] == "python"
+    assert run(eq, 1e-3, engine="python")[1]["engine"] == "python"
+    default = solve(eq, eq.get_initial_state(32), 1e-3, interval=1e-3)
+    assert default.info["solver"]["engine"] == "compiled"
+    on_numba = eq.solve(
+        eq.get_initial_state(32), 1e-3, solver="rosenbrock", ret_info=True
+    )  # py-pde's backend "auto": numba
+    assert on_numba[1]["solver"]["engine"] == "python"
     nonlocal_eq = make_pde(Scene.two_filaments(2.0, hydrodynamics_model="nonlocal"))
     assert run(nonlocal_eq, 1e-3, n=16, engine="auto")[1]["engine"] == "python"
     with pytest.raises(ValueError, match="Nonlocal(Ring)?PDE has no compiled rate"):

@@ -247,3 +247,31 @@ def test_progress_note_paces_after_the_first_step(monkeypatch, caplog):
                 assert not caplog.records  # no prediction before two more steps
     (note,) = [r.getMessage() for r in caplog.records]
     assert "at this pace about" in note and "steps after the first" in note
+
+
+def test_progress_note_ignores_the_pace_of_replayed_chunks(monkeypatch, caplog):
+    """The compiled engine reports its attempts in chunks of 32, at once after each:
+    after 28 s of compiling, the replay of the first chunk (0.1 ms an attempt, steps
+    doubling from 2e-6) would predict 2e-4 s * 50 / 1.2e-5 = 14 min, more than five
+    times the 28 s so far; the pace is measured over a tenth of
+    `notice_after` of wall time instead, across chunks (50 ms each): the run that
+    compiled says so, and nothing predicts a slow run that is fast."""
+    clock = [0.0]
+    monkeypatch.setattr(interrupt.time, "monotonic", lambda: clock[0])
+    monkeypatch.setattr(
+        interrupt, "compile_note", lambda since: "compiling kernels, once"
+    )
+    monitor = StepMonitor()
+    monitor.t_end = 50.0
+    monitor.start(0.0)
+    t, dt = 0.0, 1e-6
+    with caplog.at_level("WARNING", logger="bundling_pde"):
+        clock[0] = 28.0
+        for _ in range(30):
+            for _ in range(32):
+                dt = min(1e-2, 2 * dt)
+                t += dt
+                clock[0] += 1e-4
+                monitor(t, dt)
+            clock[0] += 0.05
+    assert [r.getMessage() for r in caplog.records] == ["compiling kernels, once"]
