@@ -199,7 +199,9 @@ class FilamentPDE(PDEBase):
         key = ("elastic-bands", n)
         if key not in self._cache:
             twist = self.twist_factor * op.twist_bands
-            self._cache[key] = np.ascontiguousarray(np.hstack([op.d4_bands, twist]))
+            bands = np.ascontiguousarray(np.hstack([op.d4_bands, twist]))
+            bands.setflags(write=False)  # the type of d4_bands: one compiled code
+            self._cache[key] = bands
         return self._cache[key]
 
     def _twist_triplets(self, n: int) -> sparse.coo_matrix:

@@ -28,18 +28,29 @@ from ..numerics.jit_cache import compile_count
 from ..numerics.validate import integer
 from .scene import solve_scene
 
-_PAIR = [(0.0, -0.5), (0.0, 0.5)]
 
-WARM_SCENES = {
-    "reduced pair": Scene.two_filaments(30.0),
-    "full pair": Scene(_PAIR, [30.0, 20.0]),
-    "reduced pair, no repulsion": Scene.two_filaments(30.0, repulsion=None),
-    "full pair, no repulsion": Scene(_PAIR, [30.0, 20.0], repulsion=None),
-}
+def _warm_scenes() -> dict[str, Scene]:
+    """Every combination of kernels of the local model, by name."""
+    scenes = {}
+    for form, bu in (("reduced pair", 30.0), ("full pair", [30.0, 20.0])):
+        for repulsion in (True, False):
+            for coupling in (True, False):
+                name = form + ("" if repulsion else ", no repulsion")
+                name += "" if coupling else ", no stokeslet coupling"
+                scenes[name] = Scene.two_filaments(
+                    bu,
+                    **({} if repulsion else {"repulsion": None}),
+                    bending_coupling=coupling,
+                )
+    return scenes
+
+
+WARM_SCENES = _warm_scenes()
 """dict: the scenes whose compiled loops :func:`warm_up` compiles: the ring kernel
 (a symmetric pair or ring, reduced to one filament) and the pair kernel (the full
-form of any other scene), each with and without the repulsion (the default scene,
-the scenes of the tests and the contact cases)"""
+form of any other scene), each with and without the repulsion and the stokeslet
+coupling: every combination of pair terms of the local model (the twist-bend term
+and the number of filaments change the kernels' arguments, not their code)"""
 
 
 def warm_up(*, grid_points: int = 16, steps: int = 3) -> dict[str, dict]:

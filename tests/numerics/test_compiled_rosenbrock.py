@@ -12,10 +12,14 @@ from bundling_pde.model import guards
 from bundling_pde.model.base import protocol_value
 from bundling_pde.model.factory import make_pde
 from bundling_pde.model.jacobian_kernels import blocks_to_sparse
+from bundling_pde.model.protocols import RotationProtocol
 from bundling_pde.model.scene import Scene
 from bundling_pde.numerics.band_lu import band_factor, band_solve
 from bundling_pde.numerics.interrupt import StepMonitor
+from bundling_pde.numerics.jit_cache import compile_count
 from bundling_pde.solve.core import solve
+from bundling_pde.solve.scene import solve_scene
+from bundling_pde.solve.warmup import warm_up
 
 PAIR = Scene.two_filaments(30.0)  # reduced: the ring model, one stored filament
 THREE = Scene(bases=[(0.0, -0.5), (0.6, 0.3), (-0.4, 0.4)], bundling_number=30.0)
@@ -194,3 +198,60 @@ def test_engine_choice():
     assert run(nonlocal_eq, 1e-3, n=16, engine="auto")[1]["engine"] == "python"
     with pytest.raises(ValueError, match="Nonlocal(Ring)?PDE has no compiled rate"):
         run(nonlocal_eq, 1e-3, n=16, engine="compiled")
+
+
+STEP = RotationProtocol([0.0, 0.1], [[30.0, 30.0], [30.0, -30.0]])  # one reverses
+
+
+@pytest.mark.parametrize(
+    ("scene", "options"),
+    [
+        (PAIR, {}),
+        (Scene.two_filaments([30.0, 20.0]), {}),
+        (PAIR, {"protocol": STEP}),
+        (Scene.ring(3, 20.0), {"reduce": False}),
+    ],
+    ids=["reduced pair", "full pair 30/20", "Bu step", "ring of 3 full"],
+)
+def test_default_solve_is_the_compiled_engine_with_the_python_result(scene, options):
+    """The default solve_scene of a local scene runs the compiled engine and gives
+    the Python loop's steps and result: the same arithmetic, the factorisations
+    differing in round-off (our band LU in point-major order, LAPACK's after RCM),
+    carried through about a hundred adaptive steps."""
+    ours = solve_scene(scene, 0.3, grid_points=32, **options)
+    ref = solve_scene(scene, 0.3, grid_points=32, engine="python", **options)
+    info, ref_info = ours.info["solver"], ref.info["solver"]
+    assert info["engine"] == "compiled" and ref_info["engine"] == "python"
+    assert info["linear_solver"] == "banded (compiled)"
+    for key in ("steps", "steps_rejected", "jacobian_evaluations"):
+        assert info[key] == ref_info[key], key
+    scale = np.abs(ref.positions).max()
+    assert np.abs(ours.positions - ref.positions).max() < 1e-10 * scale
+
+
+@pytest.mark.parametrize("model", ["nonlocal", "exact"])
+def test_default_solve_of_the_other_models_is_the_python_loop(model):
+    scene = Scene.two_filaments(2.0, hydrodynamics_model=model)
+    run = solve_scene(scene, 1e-3, grid_points=16)
+    assert run.info["solver"]["engine"] == "python" and run.t == pytest.approx(1e-3)
+
+
+def test_after_the_warm_up_no_local_scene_compiles():
+    """warm_up runs the compiled engine on every combination of pair terms; after
+    it the default solve of other local scenes (more filaments, the twist-bend
+    term, a protocol, terms switched off) compiles no kernel: their loops are those
+    already in the cache."""
+    report = warm_up()
+    assert len(report) == 8
+    assert {r["engine"] for r in report.values()} == {"compiled"}
+    before = compile_count()
+    for scene, options in [
+        (Scene.ring(3, 20.0), {}),
+        (THREE, {}),
+        (Scene.two_filaments(30.0, twist=True), {}),
+        (Scene(THREE.bases, 30.0, repulsion=None, bending_coupling=False), {}),
+        (PAIR, {"protocol": STEP}),
+    ]:
+        run = solve_scene(scene, 1e-3, grid_points=16, **options)
+        assert run.info["solver"]["engine"] == "compiled"
+    assert compile_count() == before
