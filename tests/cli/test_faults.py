@@ -63,7 +63,16 @@ def good_run(tmp_path, scene, capsys) -> Path:
     return out
 
 
+def compiled_before(scene: Scene) -> None:
+    """A few steps of `scene` in this process first: the kernels of its runs are
+    then compiled (or loaded from the disk cache) outside a wall-time budget."""
+    solve_scene(scene, 1.0, grid_points=16, max_steps=3)
+
+
 def start_run(tmp_path: Path, out: Path, *extra: str) -> subprocess.Popen:
+    """The long run in a child, its kernels in the disk cache first (a child that
+    compiled would note it on stderr)."""
+    compiled_before(Scene.from_file(SCENE))
     return subprocess.Popen(
         [sys.executable, "-m", "bundling_pde", "run", str(SCENE), "--out", str(out)]
         + [*LONG_RUN, *extra],
@@ -86,6 +95,29 @@ def open_while_written(path: Path, tries: int = 20):
         except OSError:
             time.sleep(0.02)
     return h5py.File(path, "r")
+
+
+def stored_states(path: Path) -> int:
+    """The states a run has stored in `path` so far (0 while it cannot be read)."""
+    import h5py
+
+    try:
+        with h5py.File(path, "r") as reader:
+            return len(reader["times"])
+    except (OSError, KeyError, RuntimeError):  # not created yet, or half written
+        return 0
+
+
+def wait_for_states(path: Path, proc: subprocess.Popen, count: int) -> None:
+    """Wait until the run of `proc` has stored `count` states in `path`: a marker of
+    its accepted steps, however long it took to start (compiling kernels not in the
+    disk cache); bounded, failing with the run's output if it ended."""
+    for _ in range(6000):
+        if stored_states(path) >= count:
+            return
+        assert proc.poll() is None, proc.communicate()
+        time.sleep(0.05)
+    raise AssertionError(f"{path}: fewer than {count} states stored")
 
 
 # -- data is never lost --------------------------------------------------------------
@@ -154,10 +186,11 @@ def test_signal_stops_run_cleanly(tmp_path, capsys, sig, status):
     out = tmp_path / "run.h5"
     proc = start_run(tmp_path, out)
     partial = out.with_name("run.h5.partial")
-    wait_for(partial, proc, settle=1.0)
+    wait_for_states(partial, proc, 2)  # steps taken: a state after t = 0 stored
     with open_while_written(partial) as reader:  # a reader must not break the run
         seen = len(reader["times"])
         time.sleep(0.5)
+    wait_for_states(partial, proc, seen + 1)  # it kept writing after the read
     proc.send_signal(getattr(signal, sig))
     stdout, stderr = proc.communicate(timeout=30)
     assert proc.returncode == status, stderr
@@ -233,7 +266,7 @@ def test_killed_writer_leaves_playable_partial_and_stale_lock(tmp_path, capsys):
     out = tmp_path / "run.h5"
     proc = start_run(tmp_path, out)
     partial = out.with_name("run.h5.partial")
-    wait_for(partial, proc, settle=1.0)
+    wait_for_states(partial, proc, 2)
     proc.kill()
     proc.communicate(timeout=30)
     assert out.with_name("run.h5.lock").exists()
@@ -351,6 +384,7 @@ def test_scene_file_not_utf8_named(tmp_path, capsys):
 @pytest.mark.parametrize("command", ["run", "steady"])
 def test_huge_bundling_number_ends_at_max_wall(tmp_path, scene, capsys, command):
     """Bu = 1e6 steps at dt ~ 1e-7: --max-wall ends it with the state reached."""
+    compiled_before(Scene.from_file(scene))
     extra = ["--t-end", 0.5, "--out", tmp_path / "run.h5"] if command == "run" else []
     code, out, err = call(
         capsys, command, scene, "--bu", "1e6", "--max-wall", 1.0, *extra
@@ -472,6 +506,7 @@ def test_progress_moves_with_steps_and_slow_runs_say_so(caplog):
     and a run that will take long logs one warning saying how long."""
     from bundling_pde.numerics.interrupt import StepMonitor
 
+    compiled_before(Scene.two_filaments(1e4))
     seen = []
     monitor = StepMonitor(
         max_wall=1.0, progress=lambda t, dt, k: seen.append((t, k)), progress_every=0
