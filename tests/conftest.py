@@ -1,6 +1,7 @@
 """Shared fixtures: a random generator, a log-log slope helper, the repository root,
 the default scene copied into a test's folder, the command line called in-process with
-its one stderr line, figure clean-up, and py-pde's ``slow`` marker convention
+its one stderr line, a scene's kernels compiled before a timed or signalled run, figure
+clean-up, and py-pde's ``slow`` marker convention
 (``--runslow`` runs the tests marked slow)."""
 
 from __future__ import annotations
@@ -92,3 +93,16 @@ def wait_for(
         assert time.monotonic() - start < timeout, f"{path} never appeared"
         time.sleep(0.05)
     time.sleep(settle)
+
+
+def compiled_before(scene) -> None:
+    """A few steps of `scene` (a :class:`~bundling_pde.model.scene.Scene` or a scene
+    file) in this process: the kernels of its runs are then in the disk cache, so a
+    run under a wall-time budget or a signal, here or in a child, compiles nothing
+    (a run that compiles also notes it on stderr)."""
+    from bundling_pde.model.scene import Scene
+    from bundling_pde.solve.scene import solve_scene
+
+    if not isinstance(scene, Scene):
+        scene = Scene.from_file(scene)
+    solve_scene(scene, 1.0, grid_points=16, max_steps=3)

@@ -21,7 +21,7 @@ from pathlib import Path
 
 import numpy as np
 import pytest
-from conftest import ROOT, call, one_line, wait_for
+from conftest import ROOT, call, compiled_before, one_line, wait_for
 
 from bundling_pde.io.storage import load_run
 from bundling_pde.model.operators import clamped_free_operators
@@ -63,16 +63,10 @@ def good_run(tmp_path, scene, capsys) -> Path:
     return out
 
 
-def compiled_before(scene: Scene) -> None:
-    """A few steps of `scene` in this process first: the kernels of its runs are
-    then compiled (or loaded from the disk cache) outside a wall-time budget."""
-    solve_scene(scene, 1.0, grid_points=16, max_steps=3)
-
-
 def start_run(tmp_path: Path, out: Path, *extra: str) -> subprocess.Popen:
     """The long run in a child, its kernels in the disk cache first (a child that
     compiled would note it on stderr)."""
-    compiled_before(Scene.from_file(SCENE))
+    compiled_before(SCENE)
     return subprocess.Popen(
         [sys.executable, "-m", "bundling_pde", "run", str(SCENE), "--out", str(out)]
         + [*LONG_RUN, *extra],
@@ -384,7 +378,7 @@ def test_scene_file_not_utf8_named(tmp_path, capsys):
 @pytest.mark.parametrize("command", ["run", "steady"])
 def test_huge_bundling_number_ends_at_max_wall(tmp_path, scene, capsys, command):
     """Bu = 1e6 steps at dt ~ 1e-7: --max-wall ends it with the state reached."""
-    compiled_before(Scene.from_file(scene))
+    compiled_before(scene)
     extra = ["--t-end", 0.5, "--out", tmp_path / "run.h5"] if command == "run" else []
     code, out, err = call(
         capsys, command, scene, "--bu", "1e6", "--max-wall", 1.0, *extra

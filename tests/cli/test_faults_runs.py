@@ -20,7 +20,7 @@ from pathlib import Path
 import h5py
 import numpy as np
 import pytest
-from conftest import ROOT, SCENE, call, one_line
+from conftest import ROOT, SCENE, call, compiled_before, one_line
 
 from bundling_pde.io.storage import load_run
 from bundling_pde.model.scene import MAX_FILAMENTS, Scene
@@ -84,7 +84,9 @@ def driven(
     tmp_path: Path, word: str, mode: str, *args
 ) -> tuple[subprocess.Popen, Path]:
     """The command line `args` in a child whose re-run named by `word` waits (mode
-    ``"signal"``) or uses up the wall time (``"wall"``); the marker file it writes."""
+    ``"signal"``) or uses up the wall time (``"wall"``); the marker file it writes.
+    The scene's kernels are compiled first (a child that compiled would note it)."""
+    compiled_before(SCENE)
     driver = tmp_path / "driver.py"
     driver.write_text(DRIVER)
     marker = tmp_path / "marker"
