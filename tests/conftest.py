@@ -1,7 +1,7 @@
 """Shared fixtures: a random generator, a log-log slope helper, the repository root,
 the default scene copied into a test's folder, the command line called in-process with
-its one stderr line, a scene's kernels compiled before a timed or signalled run, figure
-clean-up, and py-pde's ``slow`` marker convention
+its one stderr line, a scene's kernels compiled before a timed or signalled run, waits
+for a child's run file and its stored states, figure clean-up, and py-pde's ``slow`` marker convention
 (``--runslow`` runs the tests marked slow)."""
 
 from __future__ import annotations
@@ -106,3 +106,26 @@ def compiled_before(scene) -> None:
     if not isinstance(scene, Scene):
         scene = Scene.from_file(scene)
     solve_scene(scene, 1.0, grid_points=16, max_steps=3)
+
+
+def stored_states(path: Path) -> int:
+    """The states a run has stored in `path` so far (0 while it cannot be read)."""
+    import h5py
+
+    try:
+        with h5py.File(path, "r") as reader:
+            return len(reader["times"])
+    except (OSError, KeyError, RuntimeError):  # not created yet, or half written
+        return 0
+
+
+def wait_for_states(path: Path, proc: subprocess.Popen, count: int) -> None:
+    """Wait until the run of `proc` has stored `count` states in `path`: a marker of
+    its accepted steps, however long it took to start (compiling kernels not in the
+    disk cache); bounded, failing with the run's output if it ended."""
+    for _ in range(6000):
+        if stored_states(path) >= count:
+            return
+        assert proc.poll() is None, proc.communicate()
+        time.sleep(0.05)
+    raise AssertionError(f"{path}: fewer than {count} states stored")

@@ -21,7 +21,7 @@ from pathlib import Path
 
 import numpy as np
 import pytest
-from conftest import ROOT, call, compiled_before, one_line, wait_for
+from conftest import ROOT, call, compiled_before, one_line, wait_for, wait_for_states
 
 from bundling_pde.io.storage import load_run
 from bundling_pde.model.operators import clamped_free_operators
@@ -89,29 +89,6 @@ def open_while_written(path: Path, tries: int = 20):
         except OSError:
             time.sleep(0.02)
     return h5py.File(path, "r")
-
-
-def stored_states(path: Path) -> int:
-    """The states a run has stored in `path` so far (0 while it cannot be read)."""
-    import h5py
-
-    try:
-        with h5py.File(path, "r") as reader:
-            return len(reader["times"])
-    except (OSError, KeyError, RuntimeError):  # not created yet, or half written
-        return 0
-
-
-def wait_for_states(path: Path, proc: subprocess.Popen, count: int) -> None:
-    """Wait until the run of `proc` has stored `count` states in `path`: a marker of
-    its accepted steps, however long it took to start (compiling kernels not in the
-    disk cache); bounded, failing with the run's output if it ended."""
-    for _ in range(6000):
-        if stored_states(path) >= count:
-            return
-        assert proc.poll() is None, proc.communicate()
-        time.sleep(0.05)
-    raise AssertionError(f"{path}: fewer than {count} states stored")
 
 
 # -- data is never lost --------------------------------------------------------------

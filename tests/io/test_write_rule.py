@@ -26,7 +26,7 @@ from pathlib import Path
 import h5py
 import numpy as np
 import pytest
-from conftest import ROOT, call, wait_for
+from conftest import ROOT, call, compiled_before, wait_for, wait_for_states
 
 from bundling_pde.io import safe_write
 from bundling_pde.io.run_lock import RunLock
@@ -479,6 +479,9 @@ def test_live_lock_says_how_to_clear_it(tmp_path, scene, capsys):
 
 
 def start_run(tmp_path: Path, out: Path, *extra: str) -> subprocess.Popen:
+    """The long run in a child, its kernels in the disk cache first (so that it
+    steps and stores states at once, and notes no compiling on stderr)."""
+    compiled_before(SCENE)
     return subprocess.Popen(
         [sys.executable, "-m", "bundling_pde", "run", str(SCENE), "--out", str(out)]
         + [*LONG_RUN, *extra],
@@ -542,14 +545,15 @@ def test_non_finite_stored_states_are_reported(tmp_path, capsys):
 
 @pytest.mark.slow
 def test_random_sigkill_loop(tmp_path, capsys):
-    """Kill -9 at random times: each .partial plays, the good file is never hurt."""
+    """Kill -9 at random times after the first stored state: each .partial plays,
+    the good file is never hurt."""
     out = tmp_path / "run.h5"
     synthetic_run(out, 5)
     good = out.read_bytes()
     rng = random.Random(18)
     for _ in range(3):
         proc = start_run(tmp_path, out, "--force")
-        wait_for(tmp_path / "run.h5.partial", proc)
+        wait_for_states(tmp_path / "run.h5.partial", proc, 1)
         time.sleep(rng.uniform(0.0, 2.0))
         proc.kill()
         proc.communicate(timeout=30)
