@@ -244,13 +244,10 @@ class RosenbrockSolver(SolverBase):
                 Jacobian and LU at every step, the classical Rosenbrock method)
             compiled_rate (bool): on the numpy backend, use the PDE's compiled rate
                 kernel when it offers one
-            engine (str): ``"auto"`` (default): compiled where it can run, else
-                the Python loop; ``"compiled"``: the whole step loop in numba with
-                the PDE's rate kernel (:mod:`bundling_pde.numerics.compiled_rosenbrock`:
-                the local models on the numpy backend with their analytic Jacobian,
-                not with ``linear_solver="splu"``); ``"python"``: the loop of this
-                module (any PDE, every linear solver); ``info["engine"]`` says which
-                ran
+            engine (str): ``"auto"`` (default): the whole step loop in numba where
+                it can run (:mod:`bundling_pde.numerics.compiled_rosenbrock`: the local
+                models on numpy, banded), else ``"python"``, the loop of this module
+                (any PDE); ``"compiled"`` or an error; ``info["engine"]`` says which
             step_monitor (callable): ``step_monitor(t, dt)``, called after every
                 step attempt; when it returns a reason (not `None`) the run ends
                 at that step with :class:`~bundling_pde.numerics.interrupt.RunStopped`
