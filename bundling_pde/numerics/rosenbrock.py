@@ -120,7 +120,7 @@ class RosenbrockSolver(SolverBase):
         linear_solver: str = "auto",
         jacobian_reuse: int = 10,
         compiled_rate: bool = True,
-        engine: str = "python",
+        engine: str = "auto",
         step_monitor: Callable[[float, float], str | None] | None = None,
         jacobian: str = "auto",
     ):
@@ -148,10 +148,10 @@ class RosenbrockSolver(SolverBase):
                 scheme that is not a W-method (Rodas5P) always takes 1
             compiled_rate (bool): on the numpy backend, use the PDE's compiled rate
                 kernel when it offers one
-            engine (str): ``"compiled"``: the whole step loop in numba with the
-                PDE's rate kernel (:mod:`bundling_pde.numerics.compiled_rosenbrock`,
-                the local models on the numpy backend); ``"python"`` (default):
-                the loop of this module; ``"auto"``: compiled where it can run
+            engine (str): ``"auto"`` (default): the whole step loop in numba where
+                it can run (:mod:`bundling_pde.numerics.compiled_rosenbrock`: the local
+                models on numpy, banded), else ``"python"``, the loop of this module
+                (any PDE); ``"compiled"`` or an error; ``info["engine"]`` says which
             step_monitor (callable): ``step_monitor(t, dt)``, called after every
                 step attempt; when it returns a reason (not `None`) the run ends
                 at that step with :class:`~bundling_pde.numerics.interrupt.RunStopped`

@@ -21,7 +21,7 @@ from pathlib import Path
 
 import numpy as np
 import pytest
-from conftest import ROOT, call, one_line, wait_for
+from conftest import ROOT, call, compiled_before, one_line, wait_for, wait_for_states
 
 from bundling_pde.io.storage import load_run
 from bundling_pde.model.operators import clamped_free_operators
@@ -64,6 +64,9 @@ def good_run(tmp_path, scene, capsys) -> Path:
 
 
 def start_run(tmp_path: Path, out: Path, *extra: str) -> subprocess.Popen:
+    """The long run in a child, its kernels in the disk cache first (a child that
+    compiled would note it on stderr)."""
+    compiled_before(SCENE)
     return subprocess.Popen(
         [sys.executable, "-m", "bundling_pde", "run", str(SCENE), "--out", str(out)]
         + [*LONG_RUN, *extra],
@@ -154,10 +157,11 @@ def test_signal_stops_run_cleanly(tmp_path, capsys, sig, status):
     out = tmp_path / "run.h5"
     proc = start_run(tmp_path, out)
     partial = out.with_name("run.h5.partial")
-    wait_for(partial, proc, settle=1.0)
+    wait_for_states(partial, proc, 2)  # steps taken: a state after t = 0 stored
     with open_while_written(partial) as reader:  # a reader must not break the run
         seen = len(reader["times"])
         time.sleep(0.5)
+    wait_for_states(partial, proc, seen + 1)  # it kept writing after the read
     proc.send_signal(getattr(signal, sig))
     stdout, stderr = proc.communicate(timeout=30)
     assert proc.returncode == status, stderr
@@ -233,7 +237,7 @@ def test_killed_writer_leaves_playable_partial_and_stale_lock(tmp_path, capsys):
     out = tmp_path / "run.h5"
     proc = start_run(tmp_path, out)
     partial = out.with_name("run.h5.partial")
-    wait_for(partial, proc, settle=1.0)
+    wait_for_states(partial, proc, 2)
     proc.kill()
     proc.communicate(timeout=30)
     assert out.with_name("run.h5.lock").exists()
@@ -351,6 +355,7 @@ def test_scene_file_not_utf8_named(tmp_path, capsys):
 @pytest.mark.parametrize("command", ["run", "steady"])
 def test_huge_bundling_number_ends_at_max_wall(tmp_path, scene, capsys, command):
     """Bu = 1e6 steps at dt ~ 1e-7: --max-wall ends it with the state reached."""
+    compiled_before(scene)
     extra = ["--t-end", 0.5, "--out", tmp_path / "run.h5"] if command == "run" else []
     code, out, err = call(
         capsys, command, scene, "--bu", "1e6", "--max-wall", 1.0, *extra
@@ -472,6 +477,7 @@ def test_progress_moves_with_steps_and_slow_runs_say_so(caplog):
     and a run that will take long logs one warning saying how long."""
     from bundling_pde.numerics.interrupt import StepMonitor
 
+    compiled_before(Scene.two_filaments(1e4))
     seen = []
     monitor = StepMonitor(
         max_wall=1.0, progress=lambda t, dt, k: seen.append((t, k)), progress_every=0
