@@ -291,6 +291,7 @@ def test_jacobian_reuse_saves_jacobians_at_the_same_accuracy():
             atol=1e-8,
             jacobian_reuse=reuse,
             compiled_rate=compiled,
+            scheme="ros34pw2",  # a W-method: it may keep its Jacobian
             ret_info=True,
         )
         runs[reuse, compiled] = res.data, info["solver"]
@@ -358,6 +359,7 @@ def test_solver_results_do_not_depend_on_the_factorization():
             tracker=None,
             backend="numpy",
             linear_solver=method,
+            engine="python",  # the one loop, two factorisations
         ).data
         for method in ("banded", "splu")
     ]
