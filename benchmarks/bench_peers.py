@@ -7,8 +7,10 @@ The matrix (n = 128, from the straight start to ``t_end``; :data:`CELLS`):
 * ``pair30``, ``pair60``: the pair at Bu = 30 and 60, reduced, to t = 3;
 * ``pair30_20``: the pair at Bu = 30 and 20, full form, to t = 3;
 * ``three``: three filaments at asymmetric bases, Bu = 30, to t = 3;
-* ``ring6``: the ring of six at Bu_N = 60 (Bu_j = 12), full form (``reduce=False``),
-  to t = 3;
+* ``ring6``: the ring of six at Bu_N = 40 (Bu_j = 8), full form (``reduce=False``),
+  to t = 3 (it stays on the symmetric branch; at Bu_N = 60 the full form leaves it
+  before t = 1 and runs at rtol 1e-8 and 1e-10 end 0.15 apart at t = 2, so that no
+  tip error below that means anything);
 * ``n16``: 16 filaments at random bases (:func:`random_bases`), Bu = 10, to t = 2.
 
 The end times of the first three are those of the held-out check; the 30/20 pair,
@@ -150,8 +152,8 @@ CELLS = {
         3.0,
     ),
     "ring6": Cell(
-        "ring of 6 Bu_N 60 (full), t = 3",
-        lambda: Scene.ring(6, 60.0, ring_number=True),
+        "ring of 6 Bu_N 40 (full), t = 3",
+        lambda: Scene.ring(6, 40.0, ring_number=True),
         3.0,
         False,
     ),
