@@ -89,6 +89,11 @@ def summary(found: list[str]) -> str:
     return f"{passed} of {len(found)} entries pass{extra}: the goal is **{met}**."
 
 
+def _numbers(load: str) -> str:
+    """``"load average: 1.00, 2.00, 3.00"`` -> ``"1.00, 2.00, 3.00"``."""
+    return load.split(":", 1)[-1].strip()
+
+
 def git_commit() -> str:
     """The checkout's commit, and whether tracked files differ from it."""
     try:
@@ -146,8 +151,9 @@ def write_page(results: list[dict], meta: dict, lines: list[str]) -> Path:
         f"- command: `{meta['command']}`",
         f"- written: {stamp} (run started {meta['start']}, {meta['wall']:.0f} s wall)",
         f"- git commit: {git_commit()}",
-        f"- machine: {os.cpu_count()} cores; {meta['load_before']} before the run, "
-        f"{meta['load_after']} after it",
+        f"- machine: {os.cpu_count()} cores; load average (1, 5, 15 min) "
+        f"{_numbers(meta['load_before'])} before the run, "
+        f"{_numbers(meta['load_after'])} after it",
         f"- ours ran: {meta['ours']}",
         "",
         method,
