@@ -53,7 +53,8 @@ Which runs exist is bounded by steps, not by wall time (:data:`STEP_BUDGETS`): o
 step attempts, CVODE fd-band's ``max_num_steps``, the rate evaluations of SciPy's BDF,
 of ``solver="cvode"`` and of py-pde's ScipySolver; a run that spends its budget is
 "not reached", and the contender's tighter runs are skipped; a contender whose error
-is below a tenth of the tightest target stops climbing the ladder. The table is
+is below a tenth of the tightest target in two runs in a row (a lucky loose run does
+not end its ladder) stops climbing. The table is
 therefore the same on a busy and an idle machine; only the times move. A generous
 wall guard per cell (:data:`WALL_GUARD`) is a safety net: when it stops a ladder the
 cell says so and its entries are UNDECIDED.
@@ -92,9 +93,9 @@ N_POINTS = 128
 STEP_BUDGETS = {
     "ours": 20_000,  # step attempts (solve_scene's max_steps)
     "cvode fd-band": 20_000,  # CVODE's max_num_steps, one call to t_end
-    "scipy bdf +jac": 100_000,  # rate evaluations
-    'solver="cvode"': 100_000,  # rate evaluations
-    "py-pde scipy": 20_000,  # rate evaluations (its Jacobian: one per unknown)
+    "scipy bdf +jac": 20_000,  # rate evaluations
+    'solver="cvode"': 20_000,  # rate evaluations
+    "py-pde scipy": 5_000,  # rate evaluations (its Jacobian: one per unknown)
 }
 """dict: the budget of one run of each contender, in steps or rate evaluations"""
 QUICK_STEP_BUDGETS = {
@@ -405,7 +406,7 @@ def run_cell(key: str, ladder, *, quick: bool = False) -> dict:
                 f"  {name:16s} rtol {rtol:.1e}: {wall:7.3f} s  tip error {err:.1e}  "
                 f"({what})"
             )
-            if err < 0.1 * min(TARGETS):
+            if settled(runs[name]):
                 done.add(name)  # tighter runs cannot lower its cost at the targets
         if time.perf_counter() - start > (QUICK_WALL_GUARD if quick else WALL_GUARD):
             guard = f"wall guard hit: ladder stopped after rtol {rtol:.1e}"
@@ -422,6 +423,13 @@ def run_cell(key: str, ladder, *, quick: bool = False) -> dict:
     say(f"  py-pde scipy BDF rtol 1e-6: {pypde}")
     cost = {name: {e: cost_at(runs[name], e) for e in TARGETS} for name in CONTENDERS}
     return dict(label=cell.label, cost=cost, pypde=pypde, guard=guard)
+
+
+def settled(runs: list[tuple[float, float, float]]) -> bool:
+    """Whether the last two runs (rtol, wall, error) both have an error below a tenth
+    of the tightest target (one lucky loose run does not end the ladder)."""
+    last = runs[-2:]
+    return len(last) == 2 and all(err < 0.1 * min(TARGETS) for *_, err in last)
 
 
 def cost_at(runs: list[tuple[float, float, float]], target: float) -> float:

@@ -39,6 +39,12 @@ def test_cost_at_takes_the_fastest_run_that_reliably_meets_the_target(bench):
     assert math.isnan(bench.cost_at([(1e-6, 0.1, 1e-9), (1e-8, 0.2, 1e-5)], 1e-6))
 
 
+def test_a_contender_settles_after_two_runs_below_a_tenth_of_the_targets(bench):
+    assert not bench.settled([(1e-2, 0.1, 1e-12)])  # one lucky loose run
+    assert bench.settled([(1e-2, 0.1, 1e-12), (1e-3, 0.2, 5e-10)])
+    assert not bench.settled([(1e-2, 0.1, 1e-12), (1e-3, 0.2, 2e-9)])
+
+
 def test_verdict_against_the_goal_ratio(bench):
     verdict = bench.peers_page.verdict
     assert verdict(1.0, 1.5, 1.5) == "PASS"  # at the goal
