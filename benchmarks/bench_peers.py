@@ -108,7 +108,7 @@ QUICK_STEP_BUDGETS = {
 BUDGETS = dict(STEP_BUDGETS)
 """dict: the budgets in force (:data:`STEP_BUDGETS`, or with ``--quick``
 :data:`QUICK_STEP_BUDGETS`)"""
-WALL_GUARD = 3600.0
+WALL_GUARD = 7200.0
 """float: seconds of one cell after which its ladder stops (a safety net, reported)"""
 QUICK_WALL_GUARD = 300.0
 
@@ -251,7 +251,8 @@ def run_ours(problem: Problem, t_end, rtol):
     return run.state.data, f"{info['steps']} steps, {info['steps_rejected']} rejected"
 
 
-def run_cvode_band(problem: Problem, t_end, rtol, atol=None):
+def run_cvode_band(problem: Problem, t_end, rtol, atol=None, *, budget=None):
+    """CVODE with its own banded finite-difference Jacobian, in normal mode."""
     from sksundae.cvode import CVODE
 
     eq = problem.eq
@@ -267,7 +268,7 @@ def run_cvode_band(problem: Problem, t_end, rtol, atol=None):
         buf[perm] = y
         yp[:] = rate(t, buf)[perm]
 
-    budget = BUDGETS["cvode fd-band"]
+    budget = BUDGETS["cvode fd-band"] if budget is None else budget
     solver = CVODE(
         rhs, method="BDF", linsolver="band", lband=lower, uband=upper, rtol=rtol,
         atol=rtol / 100 if atol is None else atol, max_num_steps=budget,
@@ -361,7 +362,7 @@ def reference(problem: Problem, t_end: float, *, quick: bool) -> np.ndarray:
     eq.check_guards = False  # the reference run only
     try:
         if quick:  # CVODE without the guard rails (run after every step): seconds
-            data, _ = run_cvode_band(problem, t_end, 1e-10, atol=1e-12)
+            data, _ = run_cvode_band(problem, t_end, 1e-10, atol=1e-12, budget=10**9)
         else:
             tol = 1e-12 if rows <= 16 else 1e-10  # N = 16: minutes otherwise
             data, _ = run_cvode_ours(problem, t_end, tol, atol=tol / 100, budget=10**9)
@@ -497,7 +498,10 @@ def main(
     wall = time.perf_counter()
     say(f"{before}; ours: {_describe_ours()}")
     ladder = QUICK_LADDER if quick else LADDER
-    results = [run_cell(key, ladder, quick=quick) for key in cells]
+    results = []
+    for key in cells:  # each cell's rows as soon as it is done
+        results.append(run_cell(key, ladder, quick=quick))
+        print(table(results[-1:]), flush=True)
     after = load()
     say(f"\n{after}")
     print()
