@@ -14,6 +14,7 @@ functions:
 
 from __future__ import annotations
 
+import functools
 import math
 
 import numpy as np
@@ -21,10 +22,15 @@ import numpy as np
 from .terms import stokeslet_coefficient_ln
 
 
+@functools.cache
 def pair_indices(num_filaments: int) -> tuple[np.ndarray, np.ndarray]:
     """The pairs (a, b), a < b, of `num_filaments` filaments as two index arrays, in
-    the order a = 0, b = 1, 2, ...; a = 1, b = 2, ... (0-based)."""
-    return np.triu_indices(num_filaments, k=1)
+    the order a = 0, b = 1, 2, ...; a = 1, b = 2, ... (0-based; read-only, cached:
+    the trackers ask at every tracker time)."""
+    pairs = np.triu_indices(num_filaments, k=1)
+    for index in pairs:
+        index.flags.writeable = False
+    return pairs
 
 
 def stokeslet_coefficient(d2, eps_a: float, eps_h: float):

@@ -60,6 +60,7 @@ from scipy.linalg import lapack
 from threadpoolctl import ThreadpoolController
 
 from .band_lu import band_factor, band_solve, blocks_to_band, shifted_band
+from .dense_output import Lookahead
 from .interrupt import RunStopped
 from .jit_cache import cached_jit
 
@@ -75,7 +76,7 @@ Python, between calls of the loop) rather than by the loop's own ``dgbtf2``
 (:func:`~bundling_pde.numerics.band_lu.band_factor`); measured in docs/solvers.md"""
 
 # slots of the loop's float state `fs` and integer state `js`
-T, TAU, TAU_LU, T_PREV, TAU_TRIED = range(5)
+T, TAU, TAU_LU, T_PREV, TAU_TRIED, T_RETURN = range(6)
 (
     JAC_AGE,
     REUSE,
@@ -170,7 +171,7 @@ def make_loop(kernel, jacobian_kernel):
         attempts = 0
         while attempts < max_attempts:
             t = fs[T]
-            if not t < t_end - 1e-12 * max(1.0, abs(t_end)):
+            if not t < t_end - 1e-12 * max(1.0, abs(t_end)) or t >= fs[T_RETURN]:
                 return DONE
             if js[JAC_AGE] >= js[REUSE]:
                 jacobian(y, lin[0], t, rate_args)
@@ -437,7 +438,8 @@ class CompiledIntegration:
         perm = np.arange(size).reshape(rows, n).T.ravel()  # point-major: new -> old
         self.order = np.empty_like(perm)
         self.order[perm] = np.arange(size)  # old -> new
-        self.fs = np.array([0.0, float(dt) if dt else 1e-6, math.nan, 0.0, 0.0])
+        self.fs = np.array([0.0, float(dt) if dt else 1e-6, math.nan, 0.0, 0.0, 0.0])
+        self.ahead = Lookahead(solver._make_rate(state), self.shape)
         self.js = np.zeros(9, dtype=np.int64)
         self.js[REUSE] = control[3]
         self.js[JAC_AGE] = control[3]  # no Jacobian yet
@@ -483,22 +485,27 @@ class CompiledIntegration:
         return left
 
     def advance(self, field, t_start: float, t_end: float) -> float:
-        """Integrate `field` in place from `t_start` to `t_end`; returns the time."""
+        """Integrate `field` in place from `t_start` to `t_end`; returns the time.
+        With ``t_stop`` the steps go past `t_end` as in the Python loop."""
         y, fs = self.y, self.fs
-        y[:] = np.asarray(field.data, dtype=float).ravel()
-        fs[T] = t_start
+        if not self.ahead.resumes(field, t_start):  # else: on from the last step
+            y[:] = np.asarray(field.data, dtype=float).ravel()
+            fs[T] = t_start
+        stop = self.solver.t_stop if self.flags[0] else None
+        fs[T_RETURN] = math.inf if stop is None else t_end  # steps past t_end
         threads = _one_blas_thread() if self.flags[4] else nullcontext()
         try:
             with threads:
-                self._run(t_end)
+                self._run(t_end if stop is None else max(stop, t_end))
         finally:
             field.data[:] = y.reshape(self.shape)
+            self.ahead.out = None
         if self.flags[1]:
             _, self.info["post_step_data"] = self.post_step_hook(
                 y.reshape(self.shape), fs[T], None
             )
         self.info["dt"] = fs[TAU]
-        return fs[T]
+        return self.ahead.write(field, t_end, fs[T_PREV], self.y_prev, fs[T], y)
 
     def _run(self, t_end: float) -> None:
         """Calls of the loop up to `t_end`, with the monitor, the guard rails and

@@ -69,6 +69,7 @@ from scipy import sparse
 
 from .autojac import check_mode, make_jacobian
 from .compiled_rosenbrock import compiled_integration
+from .dense_output import Lookahead
 from .interrupt import RunStopped
 from .linsolve import ShiftedFactorizer, as_matrix
 from .tableaus import SCHEMES, check_scheme, choose_scheme, lu_window
@@ -104,6 +105,8 @@ class RosenbrockSolver(SolverBase):
 
     name = "rosenbrock"
     accepts_step_monitor = True
+    accepts_t_stop = True
+    """bool: the solver takes the option ``t_stop`` (the run's final time)"""
     """bool: the solver takes the option ``step_monitor`` (see :func:`~bundling_pde.solve.core.solve`)"""
 
     def __init__(
@@ -123,6 +126,7 @@ class RosenbrockSolver(SolverBase):
         engine: str = "auto",
         step_monitor: Callable[[float, float], str | None] | None = None,
         jacobian: str = "auto",
+        t_stop: float | None = None,
     ):
         r"""
         Args:
@@ -159,6 +163,8 @@ class RosenbrockSolver(SolverBase):
                 see :class:`~bundling_pde.numerics.interrupt.StepMonitor`)
             jacobian (str): ``"analytic"`` (the PDE's), ``"fd"`` (automatic,
                 :mod:`~bundling_pde.numerics.autojac`) or ``"auto"`` (analytic if any)
+            t_stop (float): the run's final time, if known: adaptive steps then go
+                past tracker times (see :mod:`~bundling_pde.numerics.dense_output`)
         """
         super().__init__(pde, backend=backend)
         rtol, atol = positive("rtol", rtol), positive("atol", atol)
@@ -166,10 +172,7 @@ class RosenbrockSolver(SolverBase):
         if not dt_min < dt_max:
             raise ValueError(f"need 0 < dt_min < dt_max, got {dt_min}, {dt_max}")
         self.jacobian = check_mode(pde, jacobian, who="RosenbrockSolver")
-        if not (isinstance(jacobian_reuse, int) and jacobian_reuse >= 1):
-            raise ValueError(
-                f"jacobian_reuse must be an integer >= 1, got {jacobian_reuse!r}"
-            )
+        _check_options(engine, step_monitor, jacobian_reuse)
         ShiftedFactorizer(method=linear_solver)  # ValueError for an unknown method
         self.rtol, self.atol = rtol, atol
         self.dt_min, self.dt_max = dt_min, dt_max
@@ -179,12 +182,8 @@ class RosenbrockSolver(SolverBase):
         self.linear_solver = linear_solver
         self.jacobian_reuse = jacobian_reuse
         self.compiled_rate = compiled_rate
-        if engine not in ENGINES:
-            raise ValueError(f"engine must be one of {ENGINES}, got {engine!r}")
-        self.engine = engine
-        if step_monitor is not None and not callable(step_monitor):
-            raise TypeError("step_monitor must be callable(t, dt) or None")
-        self.step_monitor = step_monitor
+        self.engine, self.step_monitor = engine, step_monitor
+        self.t_stop = None if t_stop is None else float(t_stop)
 
     def make_stepper(self, state, dt: float | None = None):
         """Create the stepping function ``stepper(state, t_start, t_end) -> t``."""
@@ -269,6 +268,19 @@ class RosenbrockSolver(SolverBase):
         return msg
 
 
+def _check_options(engine, step_monitor, jacobian_reuse) -> None:
+    """ValueError / TypeError naming an option of :class:`RosenbrockSolver` out of
+    its range."""
+    if engine not in ENGINES:
+        raise ValueError(f"engine must be one of {ENGINES}, got {engine!r}")
+    if step_monitor is not None and not callable(step_monitor):
+        raise TypeError("step_monitor must be callable(t, dt) or None")
+    if not (isinstance(jacobian_reuse, int) and jacobian_reuse >= 1):
+        raise ValueError(
+            f"jacobian_reuse must be an integer >= 1, got {jacobian_reuse!r}"
+        )
+
+
 class _Integration:
     """One integration by :class:`RosenbrockSolver`: the step size, the Jacobian and
     its factorisation, kept from one tracker interval to the next.
@@ -300,6 +312,7 @@ class _Integration:
         self.solve = None
         self.tau_lu = math.nan  # the step the LU was made for
         self.stages = np.empty((self.tab.stages, self.size))
+        self.ahead = Lookahead(self.rate, self.shape)
         self.exponent = -1.0 / self.tab.order  # the error estimate is O(tau^order)
 
     def rate(self, y: np.ndarray, t: float) -> np.ndarray:
@@ -369,15 +382,21 @@ class _Integration:
             raise SolverInstability(self.solver._describe(y, t, tau, self.shape))
 
     def advance(self, field, t_start: float, t_end: float) -> float:
-        """Integrate `field` in place from `t_start` to `t_end`; returns the time."""
-        y = np.array(field.data, dtype=float).ravel()
-        t = t_start
+        """Integrate `field` in place from `t_start` to `t_end`; returns the time.
+        With ``t_stop`` the steps go past `t_end` (cut only at ``t_stop``) and the
+        state at `t_end` is interpolated (:mod:`~bundling_pde.numerics.dense_output`)."""
+        if self.ahead.resumes(field, t_start):
+            y, t = self.y_end, self.t_end  # the state of the last step
+        else:
+            y, t = np.array(field.data, dtype=float).ravel(), t_start
+            self.last_step = (t, y)
+        limit = self.limit(t_end)
         post_data = self.info["post_step_data"]
         adaptive = self.solver.adaptive
         monitor = self.solver.step_monitor
         try:
             while t < t_end - 1e-12 * max(1.0, abs(t_end)):
-                tau = min(self.tau, t_end - t)
+                tau = min(self.tau, limit - t)
                 with np.errstate(over="ignore", invalid="ignore", divide="ignore"):
                     y_new, err = self.attempt(y, t, tau)
                 if not (math.isfinite(err) and np.all(np.isfinite(y_new))):
@@ -390,6 +409,7 @@ class _Integration:
                 elif not adaptive:
                     err = min(err, 1.0)  # fixed steps: accept every finite step
                 if err <= 1:
+                    self.last_step = (t, y)  # the start of the latest step
                     t += tau
                     data, post_data = self.post_step_hook(
                         y_new.reshape(self.shape), t, post_data
@@ -405,6 +425,15 @@ class _Integration:
                     raise RunStopped(f"stopped at t={t:.6g} ({reason})")
         finally:
             field.data[:] = y.reshape(self.shape)
+            self.ahead.out = None
         self.info["post_step_data"] = post_data
         self.info["dt"] = self.tau
-        return t
+        self.y_end, self.t_end = y, t
+        return self.ahead.write(field, t_end, *self.last_step, t, y)
+
+    def limit(self, t_end: float) -> float:
+        """Where steps are cut: `t_end`, or ``t_stop`` beyond it (adaptive steps)."""
+        stop = self.solver.t_stop
+        if stop is None or not self.solver.adaptive:
+            return t_end
+        return max(stop, t_end)
