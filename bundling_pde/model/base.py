@@ -85,8 +85,9 @@ def bending_energy(positions: np.ndarray, bases: np.ndarray) -> np.ndarray:
     r""":math:`\bar E_b = \int_0^1 |\partial_s^2 \mathbf{r}|^2 ds` (the paper's
     dimensionless form) of every filament, for positions of shape (N, 2, n)."""
     n = positions.shape[-1]
-    curv = clamped_free_operators(n).second_derivative(positions, bases)
-    return (curv**2).sum(axis=(1, 2)) / n
+    disp = (positions - np.expand_dims(bases, -1)).reshape(-1, n)
+    curv = clamped_free_operators(n).d2 @ disp.T  # one sparse product, all rows
+    return (curv**2).reshape(n, *positions.shape[:-1]).sum(axis=(0, 2)) / n
 
 
 @cached_jit

@@ -500,11 +500,7 @@ class CompiledIntegration:
         finally:
             field.data[:] = y.reshape(self.shape)
             self.ahead.out = None
-        if self.flags[1]:
-            _, self.info["post_step_data"] = self.post_step_hook(
-                y.reshape(self.shape), fs[T], None
-            )
-        self.info["dt"] = fs[TAU]
+        self.info["dt"] = fs[TAU]  # the guard rails ran in the loop (guard_flag)
         return self.ahead.write(field, t_end, fs[T_PREV], self.y_prev, fs[T], y)
 
     def _run(self, t_end: float) -> None:
