@@ -356,9 +356,12 @@ def test_default_scene_with_twist_bundles(tmp_path):
     """``--twist`` of the default scene: with the twist-bend term the pair at Bu = 30
     bundles from straight (the paper's model crosses, check_default_scene), its
     validity block says the term was on (tau = Bu eps_h^2 ln(1/eps_a) = 2.07), and
-    the files get the suffix ``_twist``."""
+    the files get the suffix ``_twist``. On n = 64: on n = 32 the search ends at its
+    step budget without a steady state (under-resolved), its regime then depends on
+    where it stopped."""
     module = load_script(SCRIPTS / "default_scene.py")
-    result = module.main(out=tmp_path, grid_points=32, twist=True)
+    result = module.main(out=tmp_path, grid_points=64, twist=True)
+    assert result["residual"] < 1e-5  # steady (steady_state's tol)
     assert result["regime"] == "bundled"
     assert result["validity"]["twist"] is True
     assert result["validity"]["tau"] == pytest.approx(30 * 0.01 * np.log(1e3))
