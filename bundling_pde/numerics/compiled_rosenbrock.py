@@ -353,7 +353,7 @@ def _one_blas_thread():
 
 
 def compiled_integration(solver, state, post_step_hook, dt, *, control, error):
-    """The compiled engine of `solver` on `state`, or the reason it cannot run.
+    r"""The compiled engine of `solver` on `state`, or the reason it cannot run.
 
     Args:
         solver: the :class:`~bundling_pde.numerics.rosenbrock.RosenbrockSolver`
