@@ -60,6 +60,21 @@ g_{ij} k_j`; :math:`y_{n+1} = y_n + \sum_i b_i k_i`. A W-method of order three w
 an embedded method of order two, four stages, L-stable and stiffly accurate."""
 
 
+ROS34PW2_LU_WINDOW = (0.5, 1.4)
+r"""(float, float): the ratios :math:`\tau/\tau_\text{LU}` for which ROS34PW2 keeps
+the LU of :math:`I - \gamma\tau_\text{LU} J` (it then sees :math:`W = cJ`,
+:math:`c = \tau_\text{LU}/\tau \in [0.71, 2]`): A-stable there, with
+:math:`|R(-\infty)| \le 0.72` (A-stable for :math:`c` in about [0.62, 2.55] only,
+see :func:`w_stability`)"""
+
+ROS2_LU_WINDOW = (0.5, 2.0)
+r"""(float, float): the window of ROS2 (:math:`c \in [0.5, 2]`; A-stable for
+:math:`c` from about 0.15 up)"""
+
+DEFAULT_LU_WINDOW = (1 / 1.2, 1.2)
+"""(float, float): the window of a W-method that is given none"""
+
+
 class Tableau:
     r"""A Rosenbrock-W method in the transformed form (see the module docstring).
 
@@ -72,15 +87,22 @@ class Tableau:
         e (:class:`numpy.ndarray`): weights of the error estimate
             :math:`m - \hat m`
         order (int): order of the solution (the embedded one has ``order - 1``)
+        w_method (bool): whether the order holds for any :math:`W` (else it needs
+            :math:`W = J`)
+        lu_window (tuple): ratios :math:`\tau/\tau_\text{LU}` for which a W-method
+            keeps its LU (see :func:`lu_window`)
     """
 
-    def __init__(self, gamma, a, s, c, m, e, order, *, w_method: bool = True):
+    def __init__(
+        self, gamma, a, s, c, m, e, order, *, w_method=True, lu_window=DEFAULT_LU_WINDOW
+    ):
         self.gamma = float(gamma)
         self.a, self.s = np.asarray(a, float), np.asarray(s, float)
         self.c, self.m, self.e = (np.asarray(v, float) for v in (c, m, e))
         self.order = order
         self.stages = len(self.m)
         self.w_method = w_method
+        self.lu_window = tuple(float(v) for v in lu_window)
 
     @classmethod
     def from_scaled(cls, gamma, a, c_couple, c, b, b_embedded, order, **kwargs):
@@ -96,7 +118,7 @@ class Tableau:
         return cls(gamma, *scaled, c, *weights, order, **kwargs)
 
     @classmethod
-    def from_standard(cls, gamma, a, g, b, b_embedded, order) -> Tableau:
+    def from_standard(cls, gamma, a, g, b, b_embedded, order, **kwargs) -> Tableau:
         r"""Transform the form :math:`(I - \gamma\tau J) k_i = \tau f(y + \sum a_{ij}
         k_j) + \tau J \sum g_{ij} k_j` with :math:`U = \Gamma k`, :math:`\Gamma =
         \gamma I + (g_{ij})`: :math:`a \Gamma^{-1}`, :math:`s = \gamma(\gamma^{-1} I -
@@ -115,10 +137,13 @@ class Tableau:
             gamma * np.asarray(b) @ inv,
             gamma * (np.asarray(b) - np.asarray(b_embedded)) @ inv,
             order,
+            **kwargs,
         )
 
 
-ROS34PW2 = Tableau.from_standard(**ROS34PW2_COEFFICIENTS, order=3)
+ROS34PW2 = Tableau.from_standard(
+    **ROS34PW2_COEFFICIENTS, order=3, lu_window=ROS34PW2_LU_WINDOW
+)
 """Tableau: ROS34PW2 in the transformed form (the default scheme)"""
 
 ROS2 = Tableau(
@@ -129,6 +154,7 @@ ROS2 = Tableau(
     m=[1.5, 0.5],
     e=[0.5, 0.5],
     order=2,
+    lu_window=ROS2_LU_WINDOW,
 )
 r"""Tableau: ROS2 of Verwer, Spee, Blom & Hundsdorfer (SIAM J. Sci. Comput. 20, 1999):
 :math:`(I - \gamma\tau W) U_1 = \tau f(y_n)`, :math:`(I - \gamma\tau W) U_2 = \tau
@@ -241,32 +267,14 @@ def choose_scheme(scheme: str, rtol: float, *, compiled: bool) -> str:
     return scheme
 
 
-ROS34PW2_LU_WINDOW = (0.5, 1.4)
-r"""(float, float): the ratios :math:`\tau/\tau_\text{LU}` for which ROS34PW2 keeps
-the LU of :math:`I - \gamma\tau_\text{LU} J` (it then sees :math:`W = cJ`,
-:math:`c = \tau_\text{LU}/\tau \in [0.71, 2]`): A-stable there, with
-:math:`|R(-\infty)| \le 0.72` (A-stable for :math:`c` in about [0.62, 2.55] only,
-see :func:`w_stability`)"""
-
-ROS2_LU_WINDOW = (0.5, 2.0)
-r"""(float, float): the window of ROS2 (:math:`c \in [0.5, 2]`; A-stable for
-:math:`c` from about 0.15 up)"""
-
-DEFAULT_LU_WINDOW = (1 / 1.2, 1.2)
-"""(float, float): the window of a W-method without its own ``lu_window``"""
-
-ROS34PW2.lu_window = ROS34PW2_LU_WINDOW
-ROS2.lu_window = ROS2_LU_WINDOW
-
-
 def lu_window(tableau) -> tuple[float, float]:
     r"""The lowest and highest ratio :math:`\tau/\tau_\text{LU}` of a step to the
-    factorised one for which a scheme keeps its LU: the tableau's ``lu_window``
-    (:data:`DEFAULT_LU_WINDOW` if it has none), exactly 1 for a method that is not
-    a W-method (``tableau.w_method`` false: its order needs :math:`W = J`)."""
-    if not getattr(tableau, "w_method", True):
+    factorised one for which a scheme keeps its LU: the tableau's ``lu_window``,
+    exactly 1 for a method that is not a W-method (``tableau.w_method`` false: its
+    order needs :math:`W = J`)."""
+    if not tableau.w_method:
         return (1.0, 1.0)
-    low, high = getattr(tableau, "lu_window", DEFAULT_LU_WINDOW)
+    low, high = tableau.lu_window
     return (float(low), float(high))
 
 
