@@ -218,7 +218,7 @@ def _new_jacobian(js, lin):  # pragma: no cover - compiled
 def _refactor(fs, js, tau, gamma, lin, opts, lapack):  # pragma: no cover - compiled
     r"""Factorise :math:`I - \gamma\tau J` anew after a new Jacobian or when
     :math:`\tau/\tau_\text{LU}` leaves the window ``opts[5:7]`` of the scheme
-    (:func:`~bundling_pde.numerics.rosenbrock.lu_window`); returns :data:`_NEXT`,
+    (:func:`~bundling_pde.numerics.tableaus.lu_window`); returns :data:`_NEXT`,
     :data:`SINGULAR`, or with `lapack` :data:`FACTOR` (the matrix is in `lu`, for
     the caller to factorise and to count)."""
     jband, lu, piv, kl, ku = lin[1], lin[3], lin[4], lin[5], lin[6]
@@ -439,7 +439,7 @@ class CompiledIntegration:
         self.order = np.empty_like(perm)
         self.order[perm] = np.arange(size)  # old -> new
         self.fs = np.array([0.0, float(dt) if dt else 1e-6, math.nan, 0.0, 0.0, 0.0])
-        self.ahead = Lookahead(solver._make_rate(state), self.shape)
+        self.ahead = Lookahead(lambda: solver._make_rate(state), self.shape)
         self.js = np.zeros(9, dtype=np.int64)
         self.js[REUSE] = control[3]
         self.js[JAC_AGE] = control[3]  # no Jacobian yet

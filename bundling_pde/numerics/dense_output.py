@@ -47,12 +47,14 @@ class Lookahead:
     """The state at a tracker time inside a step, and whether a call resumes it.
 
     Args:
-        rate (callable): ``rate(y, t)`` on arrays of the state's shape
+        make_rate (callable): ``make_rate()`` returns ``rate(y, t)`` on arrays of
+            the state's shape; called when a state is first interpolated
         shape (tuple): the state's shape
     """
 
-    def __init__(self, rate, shape):
-        self.rate, self.shape = rate, shape
+    def __init__(self, make_rate, shape):
+        self.make_rate, self.shape = make_rate, shape
+        self.rate = None
         self.out: np.ndarray | None = None  # the state written at t_out
         self.t_out = math.nan
         self._ends: tuple = ()  # (t0, t1, f0, f1) of the step last interpolated
@@ -67,13 +69,14 @@ class Lookahead:
         )
 
     def write(self, field, t_end: float, t0, y0, t1, y1) -> float:
-        """Write the state at `t_end` into `field` and return `t_end`: the step's
-        own state `y1` when the step ends there, else the interpolant on the step
-        :math:`[t_0, t_1]`."""
+        """The time of the state in `field`: `t1` when the step ends at `t_end`
+        (`field` already holds the step's own state `y1`), else `t_end`, with the
+        interpolant on the step :math:`[t_0, t_1]` written into `field`."""
         if not t1 > t_end + 1e-12 * max(1.0, abs(t_end)):
-            field.data[:] = y1.reshape(self.shape)
             self.out = None
             return t1
+        if self.rate is None:
+            self.rate = self.make_rate()
         if self._ends[:2] != (t0, t1):
             f0 = np.asarray(self.rate(y0.reshape(self.shape), t0), dtype=float)
             f1 = np.asarray(self.rate(y1.reshape(self.shape), t1), dtype=float)

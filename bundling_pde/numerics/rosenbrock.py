@@ -105,8 +105,6 @@ class RosenbrockSolver(SolverBase):
 
     name = "rosenbrock"
     accepts_step_monitor = True
-    accepts_t_stop = True
-    """bool: the solver takes the option ``t_stop`` (the run's final time)"""
     """bool: the solver takes the option ``step_monitor`` (see :func:`~bundling_pde.solve.core.solve`)"""
 
     def __init__(
@@ -312,7 +310,7 @@ class _Integration:
         self.solve = None
         self.tau_lu = math.nan  # the step the LU was made for
         self.stages = np.empty((self.tab.stages, self.size))
-        self.ahead = Lookahead(self.rate, self.shape)
+        self.ahead = Lookahead(lambda: self.rate, self.shape)
         self.exponent = -1.0 / self.tab.order  # the error estimate is O(tau^order)
 
     def rate(self, y: np.ndarray, t: float) -> np.ndarray:
