@@ -34,7 +34,7 @@ from pathlib import Path
 import matplotlib.pyplot as plt
 from pde import CallbackTracker
 
-from bundling_pde.analysis.diagnostics import classify_regime, validity
+from bundling_pde.analysis.diagnostics import classify_regime, scene_validity
 from bundling_pde.io.plotting import (
     FIGURE_MODELS,
     model_note,
@@ -131,15 +131,7 @@ def main(
         for k, (t, pos) in enumerate(frames):
             ax = fig.add_subplot(len(cases), 4, 4 * row + k + 1, projection="3d")
             text = f"t = {t:.3g}, {classify_regime(pos)}"
-            note = validity_note(
-                validity(
-                    pos,
-                    scene.eps_a,
-                    scene.eps_h,
-                    bundling_number=scene.bundling_number,
-                    twist=scene.twist,
-                )
-            )
+            note = validity_note(scene_validity(pos, scene))
             text += f"\n{note}" if note else ""
             if k == 0:
                 text = f"{labels[name]}{in_model}\n{text}"

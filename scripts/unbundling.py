@@ -45,7 +45,7 @@ from pde import CallbackTracker
 from bundling_pde.analysis.diagnostics import (
     classify_regime,
     pair_distances,
-    validity,
+    scene_validity,
     winding_angle,
 )
 from bundling_pde.io.plotting import (
@@ -213,15 +213,7 @@ def main(
                 )
             else:
                 text = f"t = {t:.3g} after reversal, {classify_regime(pos)}"
-                note = validity_note(
-                    validity(
-                        pos,
-                        scene.eps_a,
-                        scene.eps_h,
-                        bundling_number=scene.bundling_number,
-                        twist=scene.twist,
-                    )
-                )
+                note = validity_note(scene_validity(pos, scene))
                 text += f"\n{note}" if note else ""
             plot_shapes_3d(
                 pos,

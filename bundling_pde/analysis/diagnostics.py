@@ -31,6 +31,7 @@ is the most advanced over its pairs.
    min_distance
    winding_angle
    classify_regime
+   scene_validity
    validity
    continuous_min_distance
 
@@ -220,6 +221,20 @@ def validity(
         "within": not problems,
         "verdict": "; ".join(problems) or "within assumptions",
     }
+
+
+def scene_validity(positions: np.ndarray, scene, *, bundling_number=None) -> dict:
+    """:func:`validity` of `positions` with the parameters of `scene` (its
+    ``eps_a``, ``eps_h``, ``twist`` and, unless given, its ``bundling_number``)."""
+    if bundling_number is None:
+        bundling_number = scene.bundling_number
+    return validity(
+        positions,
+        scene.eps_a,
+        scene.eps_h,
+        bundling_number=bundling_number,
+        twist=scene.twist,
+    )
 
 
 def continuous_min_distance(

@@ -14,7 +14,7 @@ from typing import Any
 
 import numpy as np
 
-from ..analysis.diagnostics import describe_state, validity
+from ..analysis.diagnostics import describe_state, scene_validity
 
 
 def summarize(eq, state) -> dict[str, Any]:
@@ -29,9 +29,7 @@ def summarize(eq, state) -> dict[str, Any]:
     out["residual"] = float(np.abs(eq.evolution_rate(state, 0).data).max())
     scene = eq.scene
     bu = eq.bundling_numbers(np.inf)  # the last Bu of a protocol: a run's final state
-    out["validity"] = validity(
-        pos, scene.eps_a, scene.eps_h, bundling_number=bu, twist=scene.twist
-    )
+    out["validity"] = scene_validity(pos, scene, bundling_number=bu)
     out["hydrodynamics_model"] = eq.scene.hydrodynamics_model
     if hasattr(eq, "inextensibility_error"):  # the exact model: max |chord/h - 1|
         out["inextensibility_error"] = eq.inextensibility_error(state.data)
